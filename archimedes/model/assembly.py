@@ -1,0 +1,183 @@
+"""The assembly: parts as graph nodes in their assembled (design) pose.
+
+:class:`Assembly` is the first stage's data type. It is plain and serialisable
+(:meth:`Assembly.to_data` / :meth:`Assembly.from_data`); geometry is kept as triangle
+arrays in each part's own frame plus ``world_from_part``. The contact edges of
+:attr:`Assembly.graph` are filled in by the relations stage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import networkx as nx
+import numpy as np
+
+from ..transforms import apply
+
+SCHEMA = "archimedes.assembly/1"
+
+
+@dataclass(eq=False)
+class Part:
+    """One solid part of the assembly.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float
+        Mesh vertices in the part frame, mm.
+    faces : (m, 3) int
+        Outward-facing triangles.
+    world_from_part : (4, 4) float
+        Pose of the part frame in the design frame (the assembled pose).
+    """
+
+    name: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    world_from_part: np.ndarray
+    category: str
+    material: str
+    source: str
+    category_inferred: bool = False
+    material_inferred: bool = False
+    color: tuple | None = None
+
+    @cached_property
+    def design_vertices(self) -> np.ndarray:
+        """Vertices in the design frame, ``(n, 3)``."""
+        return apply(self.world_from_part, self.vertices)
+
+    @cached_property
+    def solid(self):
+        """The part as a manifold3d solid in the design frame."""
+        from .csg import arrays_to_manifold
+
+        return arrays_to_manifold(self.design_vertices, self.faces)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """Axis-aligned bounds in the design frame, ``(2, 3)``: min and max corners."""
+        v = self.design_vertices
+        return np.array([v.min(axis=0), v.max(axis=0)])
+
+    def to_data(self) -> dict:
+        return {
+            "name": self.name,
+            "category": self.category,
+            "category_inferred": self.category_inferred,
+            "material": self.material,
+            "material_inferred": self.material_inferred,
+            "source": self.source,
+            "color": list(self.color) if self.color else None,
+            "world_from_part": np.round(self.world_from_part, 12).tolist(),
+            "vertices": np.round(self.vertices, 9).tolist(),
+            "faces": np.asarray(self.faces).tolist(),
+        }
+
+    @classmethod
+    def from_data(cls, data: dict) -> "Part":
+        return cls(
+            name=data["name"],
+            vertices=np.asarray(data["vertices"], float).reshape(-1, 3),
+            faces=np.asarray(data["faces"], np.int64).reshape(-1, 3),
+            world_from_part=np.asarray(data["world_from_part"], float).reshape(4, 4),
+            category=data["category"],
+            material=data["material"],
+            source=data.get("source", ""),
+            category_inferred=bool(data.get("category_inferred", False)),
+            material_inferred=bool(data.get("material_inferred", False)),
+            color=tuple(data["color"]) if data.get("color") else None,
+        )
+
+
+@dataclass(frozen=True)
+class Subassembly:
+    """A group of parts the designer specified (for inspection, or to build separately)."""
+
+    name: str
+    parts: tuple[str, ...]
+
+    def to_data(self) -> dict:
+        return {"name": self.name, "parts": list(self.parts)}
+
+
+@dataclass(frozen=True)
+class Weld:
+    """A weld specification: the parts joined, the spot points and the welder's approach.
+
+    ``points`` are in the design frame; ``approach`` is the unit direction from the weld
+    point towards the welder (the beam travels along ``-approach``).
+    """
+
+    name: str
+    parts: tuple[str, str]
+    points: tuple[tuple[float, float, float], ...]
+    approach: tuple[float, float, float] = (0.0, 0.0, 1.0)
+
+    def to_data(self) -> dict:
+        return {"name": self.name, "parts": list(self.parts),
+                "points": [list(p) for p in self.points], "approach": list(self.approach)}
+
+
+@dataclass(eq=False)
+class Assembly:
+    """Parts in their assembled pose, with the designer's subassemblies and welds."""
+
+    name: str
+    parts: dict[str, Part]
+    subassemblies: list[Subassembly] = field(default_factory=list)
+    welds: list[Weld] = field(default_factory=list)
+    source: str = ""
+    input_units: str = "mm"
+    description: str = ""
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.parts)
+
+    @cached_property
+    def graph(self) -> nx.Graph:
+        """Parts as nodes; the relations stage adds contacts as edges."""
+        g = nx.Graph(name=self.name)
+        for p in self.parts.values():
+            g.add_node(p.name, category=p.category, material=p.material)
+        return g
+
+    @property
+    def bounds(self) -> np.ndarray:
+        b = np.array([p.bounds for p in self.parts.values()])
+        return np.array([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+
+    def to_data(self) -> dict:
+        return {
+            "schema": SCHEMA,
+            "name": self.name,
+            "units": "mm",
+            "input_units": self.input_units,
+            "description": self.description,
+            "source": self.source,
+            "parts": [p.to_data() for p in self.parts.values()],
+            "subassemblies": [s.to_data() for s in self.subassemblies],
+            "welds": [w.to_data() for w in self.welds],
+            "warnings": list(self.warnings),
+        }
+
+    @classmethod
+    def from_data(cls, data: dict) -> "Assembly":
+        if data.get("schema") != SCHEMA:
+            raise ValueError(f"not an assembly of schema {SCHEMA}: {data.get('schema')!r}")
+        parts = [Part.from_data(p) for p in data["parts"]]
+        return cls(
+            name=data["name"],
+            parts={p.name: p for p in parts},
+            subassemblies=[Subassembly(s["name"], tuple(s["parts"])) for s in data.get("subassemblies", [])],
+            welds=[Weld(w["name"], tuple(w["parts"]), tuple(tuple(map(float, p)) for p in w["points"]),
+                        tuple(map(float, w["approach"]))) for w in data.get("welds", [])],
+            source=data.get("source", ""),
+            input_units=data.get("input_units", "mm"),
+            description=data.get("description", ""),
+            warnings=list(data.get("warnings", [])),
+        )

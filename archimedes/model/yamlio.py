@@ -1,0 +1,121 @@
+"""YAML reading that remembers line numbers, and checks of keys against a schema.
+
+Mappings load as :class:`Node`, a ``dict`` that knows the line of each key, so that an
+error can say ``assembly.yaml:14: part 'pin_1': unknown key 'diamter' (did you mean
+'diameter'?)``.
+"""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+import yaml
+
+from ..errors import InputError
+
+
+class Node(dict):
+    """A YAML mapping with the line (1-based) of itself and of each key."""
+
+    line: int = 0
+    key_lines: dict
+
+    def line_of(self, key) -> int:
+        return self.key_lines.get(key, self.line)
+
+
+class _Loader(yaml.SafeLoader):
+    pass
+
+
+def _construct_mapping(loader: _Loader, node: yaml.MappingNode) -> Node:
+    loader.flatten_mapping(node)
+    out = Node()
+    out.line = node.start_mark.line + 1
+    out.key_lines = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            hash(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, "a mapping key must be a plain value", key_node.start_mark)
+        if key in out:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {key!r}", key_node.start_mark)
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.key_lines[key] = key_node.start_mark.line + 1
+    return out
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def read_yaml(path: Path):
+    """Parse a YAML file; a syntax error becomes an :class:`InputError` with its line."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("file not found", str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read: {exc}", str(path)) from None
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line = f":{mark.line + 1}" if mark else ""
+        problem = exc.problem or exc.context or "invalid YAML"
+        raise InputError(f"YAML syntax error: {problem}", f"{path}{line}") from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"YAML error: {exc}", str(path)) from None
+
+
+class Where:
+    """A place in an input file, for messages: ``file:line: part 'x':``."""
+
+    def __init__(self, path, line: int = 0, context: str = ""):
+        self.path, self.line, self.context = str(path), line, context
+
+    def at(self, node, key=None, context: str | None = None) -> "Where":
+        line = self.line
+        if isinstance(node, Node):
+            line = node.line_of(key) if key is not None else node.line
+        return Where(self.path, line, self.context if context is None else context)
+
+    def error(self, message: str) -> InputError:
+        loc = f"{self.path}:{self.line}" if self.line else self.path
+        if self.context:
+            message = f"{self.context}: {message}"
+        return InputError(message, loc)
+
+
+def check_keys(node, allowed: set[str], where: Where, required: set[str] = frozenset()) -> None:
+    """Fail on keys outside ``allowed`` (suggesting the nearest) or missing ``required``."""
+    if not isinstance(node, dict):
+        raise where.at(node).error(f"expected a mapping, got {type(node).__name__}")
+    for key in node:
+        if key not in allowed:
+            near = difflib.get_close_matches(str(key), sorted(allowed), n=1, cutoff=0.6)
+            hint = f" (did you mean '{near[0]}'?)" if near else f" (expected one of: {', '.join(sorted(allowed))})"
+            raise where.at(node, key).error(f"unknown key '{key}'{hint}")
+    for key in sorted(required):
+        if key not in node:
+            raise where.at(node).error(f"missing key '{key}'")
+
+
+def number(value, where: Where, what: str, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise where.error(f"{what} must be a number, got {value!r}")
+    value = float(value)
+    if value != value or value in (float("inf"), float("-inf")):
+        raise where.error(f"{what} must be finite, got {value!r}")
+    if positive and value <= 0:
+        raise where.error(f"{what} must be positive, got {value:g}")
+    return value
+
+
+def vector(value, where: Where, what: str, n: int = 3) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise where.error(f"{what} must be a list of {n} numbers, got {value!r}")
+    return [number(v, where, what) for v in value]

@@ -1,0 +1,361 @@
+"""Pure geometric predicates over triangle meshes, in numpy.
+
+Every function takes plain arrays and returns plain values; none keeps state. Meshes are
+given as ``vertices : (n, 3) float`` and ``faces : (m, 3) int`` with outward-facing,
+counter-clockwise triangles (the convention of manifold3d and trimesh). Lengths are mm.
+
+The central query is :func:`free_distance`: how far solid A can translate along ``d``
+before its interior meets the interior of solid B. It is exact for the polyhedra given:
+the first contact of two translating polyhedra is a vertex of one meeting a face of the
+other, or an edge meeting an edge, so those events are enumerated in closed form, and
+each candidate is confirmed by a strict penetration test just past it. Touching and
+sliding contact (a face grazed by the motion) is not a collision; see
+:mod:`archimedes.constants` for the tolerance model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..constants import tol
+
+_CHUNK = 1 << 20  # pair evaluations per numpy block
+
+
+def unit(v) -> np.ndarray:
+    """Return ``v`` scaled to unit length (a zero vector raises ``ValueError``)."""
+    v = np.asarray(v, dtype=float)
+    n = np.linalg.norm(v)
+    if n < 1e-12:
+        raise ValueError("zero-length direction")
+    return v / n
+
+
+def triangles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Corner coordinates, ``(m, 3, 3)`` float."""
+    return np.asarray(vertices, float)[np.asarray(faces)]
+
+
+def face_normals(tris: np.ndarray) -> np.ndarray:
+    """Unit outward normals of ``tris : (m, 3, 3)``, ``(m, 3)``; degenerate faces get 0."""
+    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.divide(n, length, out=np.zeros_like(n), where=length > 1e-15)
+
+
+def face_areas(tris: np.ndarray) -> np.ndarray:
+    """Areas of ``tris : (m, 3, 3)``, ``(m,)``."""
+    return 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+
+
+def mesh_edges(faces: np.ndarray) -> np.ndarray:
+    """Unique undirected edges ``(e, 2)`` of a triangle mesh, sorted."""
+    f = np.asarray(faces)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    e.sort(axis=1)
+    return np.unique(e, axis=0)
+
+
+def feature_edges(vertices: np.ndarray, faces: np.ndarray, cos_flat: float = 1 - 1e-9) -> np.ndarray:
+    """Edges ``(e, 2)`` between faces that are not coplanar (drops triangulation diagonals)."""
+    f = np.asarray(faces)
+    tris = triangles(vertices, f)
+    normals = face_normals(tris)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    owner = np.tile(np.arange(len(f)), 3)
+    e_sorted = np.sort(e, axis=1)
+    order = np.lexsort((e_sorted[:, 1], e_sorted[:, 0]))
+    e_sorted, owner = e_sorted[order], owner[order]
+    same = np.all(e_sorted[1:] == e_sorted[:-1], axis=1)
+    pair_a = np.flatnonzero(same)
+    flat = np.einsum("ij,ij->i", normals[owner[pair_a]], normals[owner[pair_a + 1]]) > cos_flat
+    keep = np.ones(len(e_sorted), bool)
+    keep[pair_a[flat]] = False
+    keep[pair_a[flat] + 1] = False
+    return np.unique(e_sorted[keep], axis=0)
+
+
+def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: float = 1e-9):
+    """Intersect rays with triangles (Moller-Trumbore, both sides, boundary inclusive).
+
+    Parameters
+    ----------
+    origins : (k, 3) float
+    direction : (3,) or (k, 3) float
+        One direction for all rays, or one per ray; ``t`` is in units of its length.
+    tris : (m, 3, 3) float
+
+    Returns
+    -------
+    ray, tri : (h,) int
+        Index pairs of the hits.
+    t : (h,) float
+        Ray parameter of each hit (may be negative: the line, not only the ray).
+    """
+    origins = np.asarray(origins, float)
+    d = np.broadcast_to(np.asarray(direction, float), origins.shape)
+    if len(origins) == 0 or len(tris) == 0:
+        empty = np.zeros(0, int)
+        return empty, empty, np.zeros(0)
+    e1 = tris[:, 1] - tris[:, 0]
+    e2 = tris[:, 2] - tris[:, 0]
+    rays, tri_idx, ts = [], [], []
+    step = max(1, _CHUNK // max(1, len(tris)))
+    for start in range(0, len(origins), step):
+        o, dk = origins[start:start + step], d[start:start + step]
+        pvec = np.cross(dk[:, None, :], e2[None])                    # (k, m, 3)
+        det = np.einsum("mj,kmj->km", e1, pvec)
+        ok = np.abs(det) > 1e-14
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        tvec = o[:, None, :] - tris[None, :, 0]
+        u = np.einsum("kmj,kmj->km", tvec, pvec) * inv
+        qvec = np.cross(tvec, e1[None])
+        v = np.einsum("kj,kmj->km", dk, qvec) * inv
+        t = np.einsum("mj,kmj->km", e2, qvec) * inv
+        hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
+        k, m = np.nonzero(hit)
+        rays.append(k + start)
+        tri_idx.append(m)
+        ts.append(t[k, m])
+    return np.concatenate(rays), np.concatenate(tri_idx), np.concatenate(ts)
+
+
+def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Generalised winding number of ``points : (k, 3)`` w.r.t. the closed mesh ``tris``.
+
+    1 inside, 0 outside, 0.5 on a face (Van Oosterom-Strackee solid angles). ``(k,)``.
+    """
+    points = np.asarray(points, float)
+    out = np.zeros(len(points))
+    if len(points) == 0 or len(tris) == 0:
+        return out
+    step = max(1, _CHUNK // max(1, len(tris)))
+    for start in range(0, len(points), step):
+        p = points[start:start + step]
+        a = tris[None, :, 0] - p[:, None]
+        b = tris[None, :, 1] - p[:, None]
+        c = tris[None, :, 2] - p[:, None]
+        la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
+        num = np.einsum("kmj,kmj->km", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("kmj,kmj->km", a, b) * lc
+               + np.einsum("kmj,kmj->km", b, c) * la + np.einsum("kmj,kmj->km", c, a) * lb)
+        out[start:start + step] = np.arctan2(num, den).sum(axis=1) / (2 * np.pi)
+    return out
+
+
+def _inner_samples(tris: np.ndarray, depth: float) -> np.ndarray:
+    """Points just inside a solid: each face's centroid and corners (pulled 1% towards the
+    centroid), pushed ``depth`` along the inward normal. ``(4 m, 3)``.
+
+    A point exactly on a face has no well-defined winding number; a point pushed inside
+    its own solid does, and it lies inside another solid only if the interiors overlap.
+    """
+    c = tris.mean(axis=1, keepdims=True)
+    pts = np.concatenate([c, tris + 0.01 * (c - tris)], axis=1)   # (m, 4, 3)
+    pts = pts - depth * face_normals(tris)[:, None, :]
+    return pts.reshape(-1, 3)
+
+
+def _strict_crossings(seg_a: np.ndarray, seg_b: np.ndarray, tris: np.ndarray, eps: float) -> bool:
+    """True if any segment crosses a triangle's interior strictly (not merely touching)."""
+    if len(seg_a) == 0 or len(tris) == 0:
+        return False
+    normals = face_normals(tris)
+    offsets = np.einsum("ij,ij->i", normals, tris[:, 0])
+    e1 = tris[:, 1] - tris[:, 0]
+    e2 = tris[:, 2] - tris[:, 0]
+    step = max(1, _CHUNK // max(1, len(tris)))
+    for start in range(0, len(seg_a), step):
+        p, q = seg_a[start:start + step], seg_b[start:start + step]
+        dp = p @ normals.T - offsets          # (k, m)
+        dq = q @ normals.T - offsets
+        cross = ((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps))
+        if not cross.any():
+            continue
+        k, m = np.nonzero(cross)
+        s = dp[k, m] / (dp[k, m] - dq[k, m])
+        x = p[k] + s[:, None] * (q[k] - p[k]) - tris[m, 0]
+        # barycentric coordinates of x in triangle m
+        d00 = np.einsum("ij,ij->i", e1[m], e1[m])
+        d01 = np.einsum("ij,ij->i", e1[m], e2[m])
+        d11 = np.einsum("ij,ij->i", e2[m], e2[m])
+        d20 = np.einsum("ij,ij->i", x, e1[m])
+        d21 = np.einsum("ij,ij->i", x, e2[m])
+        den = d00 * d11 - d01 * d01
+        good = den > 1e-20
+        v = np.where(good, (d11 * d20 - d01 * d21) / np.where(good, den, 1), -1)
+        w = np.where(good, (d00 * d21 - d01 * d20) / np.where(good, den, 1), -1)
+        edge_len = np.sqrt(np.maximum(d00, d11))
+        margin = eps / np.maximum(edge_len, 1e-12)
+        if np.any(good & (v > margin) & (w > margin) & (v + w < 1 - margin)):
+            return True
+    return False
+
+
+class _Solid:
+    """A closed mesh with the features the penetration test needs, computed once."""
+
+    def __init__(self, vertices, faces):
+        self.v = np.asarray(vertices, float)
+        self.f = np.asarray(faces)
+        self.tris = triangles(self.v, self.f)
+        self.edges = mesh_edges(self.f)
+        self.samples = _inner_samples(self.tris, 0.1 * tol.contact * 1e-3)
+
+    def moved(self, offset):
+        """Segments, triangles and samples translated by ``offset``."""
+        v = self.v + offset
+        return v[self.edges[:, 0]], v[self.edges[:, 1]], self.tris + offset, self.samples + offset
+
+
+def _penetrates(a: _Solid, b: _Solid, offset, eps: float) -> bool:
+    pa, qa, ta, sa = a.moved(offset)
+    pb, qb, tb, sb = b.moved(np.zeros(3))
+    if _strict_crossings(pa, qa, tb, eps) or _strict_crossings(pb, qb, ta, eps):
+        return True
+    if np.any(winding_numbers(sa, tb) > 0.95):
+        return True
+    return bool(np.any(winding_numbers(sb, ta) > 0.95))
+
+
+def penetrates(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray,
+               eps: float | None = None) -> bool:
+    """Whether the interiors of closed meshes A and B overlap (touching does not count).
+
+    True when an edge of one crosses a face of the other strictly, or a point just inside
+    one (see :func:`_inner_samples`) lies inside the other.
+    """
+    eps = tol.contact * 1e-3 if eps is None else eps
+    return _penetrates(_Solid(va, fa), _Solid(vb, fb), np.zeros(3), eps)
+
+
+def _edge_edge_times(pa, ua, pb, ub, d, t_min):
+    """Times t at which edge (pa + s ua) translated by t d meets edge (pb + r ub)."""
+    out = []
+    if len(pa) == 0 or len(pb) == 0:
+        return np.zeros(0)
+    step = max(1, _CHUNK // max(1, len(pb)))
+    for start in range(0, len(pa), step):
+        p, u = pa[start:start + step, None, :], ua[start:start + step, None, :]
+        w = pb[None] - p                                   # (k, m, 3)
+        v = ub[None]
+        # solve s u - r v + t d = w  (Cramer's rule)
+        vxd = np.cross(v, d)                               # (1, m, 3)
+        det = -np.einsum("kmj,kmj->km", np.broadcast_to(u, w.shape), np.broadcast_to(vxd, w.shape))
+        scale = np.linalg.norm(u, axis=2) * np.linalg.norm(v, axis=2)
+        ok = np.abs(det) > 1e-9 * scale
+        safe = np.where(ok, det, 1.0)
+        s = -np.einsum("kmj,kmj->km", w, np.broadcast_to(vxd, w.shape)) / safe
+        uxd = np.cross(np.broadcast_to(u, w.shape), d)
+        r = -np.einsum("kmj,kmj->km", w, uxd) / safe
+        uxv = np.cross(np.broadcast_to(u, w.shape), np.broadcast_to(v, w.shape))
+        t = np.einsum("kmj,kmj->km", w, uxv) / safe
+        e = 1e-9
+        good = ok & (s >= -e) & (s <= 1 + e) & (r >= -e) & (r <= 1 + e) & (t >= t_min)
+        out.append(t[good])
+    return np.concatenate(out)
+
+
+def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Angle-weighted unit vertex normals, ``(n, 3)``."""
+    v = np.asarray(vertices, float)
+    f = np.asarray(faces)
+    tris = v[f]
+    fn = face_normals(tris)
+    out = np.zeros_like(v)
+    for i in range(3):
+        a = tris[:, (i + 1) % 3] - tris[:, i]
+        b = tris[:, (i + 2) % 3] - tris[:, i]
+        cos = np.einsum("ij,ij->i", a, b) / np.maximum(
+            np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1), 1e-30)
+        np.add.at(out, f[:, i], fn * np.arccos(np.clip(cos, -1, 1))[:, None])
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.divide(out, length, out=np.zeros_like(out), where=length > 1e-15)
+
+
+def shrink(vertices: np.ndarray, faces: np.ndarray, depth: float) -> np.ndarray:
+    """Vertices moved ``depth`` inwards along their normals: a slightly eroded solid.
+
+    Used so that surfaces in contact (within the contact tolerance) separate instead of
+    producing degenerate touching events. ``depth`` must be far below the feature size.
+    """
+    return np.asarray(vertices, float) - depth * vertex_normals(vertices, faces)
+
+
+def _aabb(v):
+    return v.min(axis=0), v.max(axis=0)
+
+
+def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray,
+                  direction, contact: float | None = None) -> float:
+    """How far solid A translates along ``direction`` before it penetrates solid B.
+
+    Parameters
+    ----------
+    va, vb : (n, 3) float
+        Vertices of A and B in one frame.
+    fa, fb : (m, 3) int
+        Their triangles.
+    direction : (3,) float
+        Direction of A's motion (normalised here).
+    contact : float, optional
+        Contact tolerance (mm); defaults to ``tol.contact``.
+
+    Returns
+    -------
+    float
+        ``0.0`` when A is blocked at once, ``inf`` when A never meets B.
+    """
+    contact = tol.contact if contact is None else contact
+    d = unit(direction)
+    va, vb = np.asarray(va, float), np.asarray(vb, float)
+    fa, fb = np.asarray(fa), np.asarray(fb)
+    lo_a, hi_a = _aabb(va)
+    lo_b, hi_b = _aabb(vb)
+    # Broad phase: A's bounding box swept along d (to infinity) against B's box.
+    big = 1e9
+    sweep_lo = np.where(d < -1e-12, -big, lo_a)
+    sweep_hi = np.where(d > 1e-12, big, hi_a)
+    if np.any(sweep_hi < lo_b - contact) or np.any(sweep_lo > hi_b + contact):
+        return float("inf")
+
+    # Erode A by half the contact tolerance: touching and sliding contacts become gaps,
+    # so only motions that really cut into B produce contact events.
+    va_in = shrink(va, fa, 0.5 * contact)
+    times = _contact_events(va_in, fa, vb, fb, d, -contact)
+    # Cluster candidate times on a grid of contact/10, so that every probe below goes
+    # deeper than the strict tests' epsilon.
+    grid = 0.1 * contact
+    times = np.unique(np.round(np.maximum(times, 0.0) / grid)) * grid
+    if len(times) == 0:
+        return float("inf")
+    # Penetration can only start at a candidate time, and its status is constant between
+    # consecutive candidates: probe just past each one, in order.
+    solid_a, solid_b = _Solid(va_in, fa), _Solid(vb, fb)
+    eps = contact * 1e-3
+    nxt = np.append(times[1:], np.inf)
+    for t0, t1 in zip(times, nxt):
+        step = min(contact, 0.5 * (t1 - t0))
+        if _penetrates(solid_a, solid_b, (t0 + step) * d, eps):
+            # The eroded A meets B up to contact/2 late: snap to the first contact event of
+            # the true A in that window.
+            exact = _contact_events(va, fa, vb, fb, d, -contact)
+            exact = exact[(exact >= t0 - contact) & (exact <= t0 + grid)]
+            return float(max(0.0, exact.min())) if len(exact) else float(t0)
+    return float("inf")
+
+
+def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
+    """Times at which a vertex of A meets a face of B it enters, a vertex of B meets a face
+    of A, or an edge of A meets an edge of B, as A translates along unit ``d``."""
+    ta, tb = triangles(va, fa), triangles(vb, fb)
+    na, nb = face_normals(ta), face_normals(tb)
+    cands = []
+    _, tri, t = ray_hits(va, d, tb)
+    cands.append(t[(t >= t_min) & (nb[tri] @ d < -tol.parallel)])
+    _, tri, t = ray_hits(vb, -d, ta)          # B moves along -d relative to A
+    cands.append(t[(t >= t_min) & (na[tri] @ d > tol.parallel)])
+    ea, eb = feature_edges(va, fa), feature_edges(vb, fb)
+    cands.append(_edge_edge_times(va[ea[:, 0]], va[ea[:, 1]] - va[ea[:, 0]],
+                                  vb[eb[:, 0]], vb[eb[:, 1]] - vb[eb[:, 0]], d, t_min))
+    return np.concatenate(cands)

@@ -1,0 +1,332 @@
+"""The in-process modeler: manifold3d for solids and booleans, numpy for the predicates."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Sequence
+
+import manifold3d as mf
+import numpy as np
+
+from ..constants import tol
+from ..errors import InputError
+from ..model.assembly import Assembly
+from ..resources import knowledge
+from . import geometry as g
+from .protocol import Contact, Properties, RestingPose
+
+
+def _basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing ``n`` to a right-handed frame."""
+    u = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
+def mass_properties(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, np.ndarray]:
+    """Volume and centroid of a closed mesh (signed tetrahedra from the origin)."""
+    tris = g.triangles(vertices, faces)
+    six_v = np.einsum("ij,ij->i", tris[:, 0], np.cross(tris[:, 1], tris[:, 2]))
+    volume = six_v.sum() / 6.0
+    centroid = (six_v[:, None] * tris.sum(axis=1)).sum(axis=0) / (24.0 * volume)
+    return float(volume), centroid
+
+
+def bounding_sphere(points: np.ndarray, iterations: int = 2000) -> tuple[np.ndarray, float]:
+    """A near-minimal enclosing sphere (Badoiu-Clarkson; radius within 0.1 % here)."""
+    p = np.unique(np.round(np.asarray(points, float), 9), axis=0)
+    c = p.mean(axis=0)
+    for i in range(1, iterations + 1):
+        far = p[np.argmax(np.einsum("ij,ij->i", p - c, p - c))]
+        c = c + (far - c) / (i + 1)
+    return c, float(np.sqrt(np.max(np.einsum("ij,ij->i", p - c, p - c))))
+
+
+class ManifoldModeler:
+    """Answers :class:`~archimedes.modeler.protocol.Modeler` queries for one assembly."""
+
+    def __init__(self, assembly: Assembly):
+        self.assembly = assembly
+        self._parts = assembly.parts
+
+    # --- bookkeeping ------------------------------------------------------------------
+    def part_names(self) -> list[str]:
+        return list(self._parts)
+
+    def _part(self, name: str):
+        try:
+            return self._parts[name]
+        except KeyError:
+            raise InputError(f"unknown part '{name}'", self.assembly.name) from None
+
+    def _mesh(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        p = self._part(name)
+        return p.design_vertices, p.faces
+
+    # --- queries ----------------------------------------------------------------------
+    def interference(self, a: str, b: str) -> float:
+        return float((self._part(a).solid ^ self._part(b).solid).volume())
+
+    def free_distance(self, a: str, b: str, direction: Sequence[float]) -> float:
+        return self._free_distance(a, b, tuple(float(x) for x in g.unit(direction)))
+
+    @lru_cache(maxsize=100_000)
+    def _free_distance(self, a: str, b: str, d: tuple) -> float:
+        va, fa = self._mesh(a)
+        vb, fb = self._mesh(b)
+        return g.free_distance(va, fa, vb, fb, d)
+
+    def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
+        return bool(np.isfinite(self.free_distance(a, b, direction)))
+
+    def support_penetration(self, a: str, plane_point, plane_normal) -> float:
+        n = g.unit(plane_normal)
+        v, _ = self._mesh(a)
+        depth = float(np.max(np.asarray(plane_point, float) @ n - v @ n))
+        return max(0.0, depth) if depth > tol.contact else 0.0
+
+    def visibility(self, points, directions, occluders) -> list[list[bool]]:
+        pts = np.asarray(points, float).reshape(-1, 3)
+        dirs = np.array([g.unit(d) for d in directions]).reshape(-1, 3)
+        tris = [g.triangles(*self._mesh(o)) for o in occluders]
+        tris = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+        out = np.ones((len(pts), len(dirs)), bool)
+        start = 2 * tol.contact  # leave the surface the point lies on
+        for j, d in enumerate(dirs):
+            ray, _, t = g.ray_hits(pts + start * d, d, tris)
+            blocked = np.zeros(len(pts), bool)
+            blocked[ray[t > 0]] = True
+            out[:, j] = ~blocked
+        return out.tolist()
+
+    def properties(self, a: str) -> Properties:
+        p = self._part(a)
+        v, f = self._mesh(a)
+        volume, com = mass_properties(v, f)
+        density = knowledge("materials")["materials"].get(p.material, {}).get("density", 7.85)
+        c, r = bounding_sphere(v)
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        return Properties(float(volume), float(volume * density / 1000.0), _t(com), _t(lo), _t(hi),
+                          _t(c), round(float(r), 9))
+
+    def footprint(self, a: str, down) -> tuple[float, list[list[float]]]:
+        d = g.unit(down)
+        v, _ = self._mesh(a)
+        level = v @ d
+        low = v[level >= level.max() - tol.contact]
+        return self._hull_area(low, d)
+
+    @staticmethod
+    def _hull_area(points: np.ndarray, normal: np.ndarray) -> tuple[float, list[list[float]]]:
+        u, w = _basis(normal)
+        hull = mf.CrossSection.hull_points(np.c_[points @ u, points @ w])
+        polys = hull.to_polygons()
+        if not polys:
+            return 0.0, []
+        ring = np.asarray(polys[0])
+        origin = float(points[0] @ normal)
+        outline = ring[:, :1] * u + ring[:, 1:2] * w + origin * normal
+        return float(hull.area()), np.round(outline, 9).tolist()
+
+    def stable_poses(self, a: str) -> list[RestingPose]:
+        v, f = self._mesh(a)
+        _, com = mass_properties(v, f)
+        hull = mf.Manifold.hull_points(v)
+        hv, hf = (np.asarray(x) for x in (hull.to_mesh64().vert_properties, hull.to_mesh64().tri_verts))
+        hv = hv[:, :3]
+        normals = g.face_normals(g.triangles(hv, hf))
+        keys = np.round(normals, 6)
+        poses = []
+        for key in np.unique(keys, axis=0):
+            sel = np.all(keys == key, axis=1)
+            n = normals[sel][0]                       # outward normal = direction into the table
+            corners = hv[np.unique(hf[sel])]
+            plane = float(np.max(corners @ n))
+            height = plane - float(com @ n)
+            u, w = _basis(n)
+            section = mf.CrossSection.hull_points(np.c_[corners @ u, corners @ w])
+            area = section.area()
+            if area < 1e-9:
+                continue
+            ring = np.asarray(section.to_polygons()[0])
+            q = np.array([com @ u, com @ w])
+            margin = _signed_distance_inside(q, ring)
+            tip = float(np.degrees(np.arctan2(margin, height))) if height > 0 else 90.0
+            poses.append(RestingPose(_t(n), float(area), float(height), float(margin), tip))
+        poses.sort(key=lambda p: (-round(p.tip_angle_deg, 6), p.down))
+        return poses
+
+    def contacts(self, a: str, b: str) -> list[Contact]:
+        va, fa = self._mesh(a)
+        vb, fb = self._mesh(b)
+        if not _boxes_near(va, vb, tol.fit_clearance + tol.contact):
+            return []
+        fits = _cylindrical_contacts(a, b, va, fa, vb, fb)
+        planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb)
+                  if not any(_on_fit(c, f) for f in fits)]
+        return planar + fits
+
+
+def _on_fit(planar: Contact, fit: Contact) -> bool:
+    """Whether a planar patch is one facet of a tessellated cylindrical fit."""
+    axis, n = np.array(fit.axis), np.array(planar.normal)
+    if abs(n @ axis) > 0.1:
+        return False
+    rel = np.array(planar.point) - np.array(fit.point)
+    radial = np.linalg.norm(rel - (rel @ axis) * axis)
+    return abs(radial - fit.radius) <= tol.fit_clearance + tol.contact
+
+
+def _t(x) -> tuple:
+    """A plain tuple of floats (numpy scalars do not serialise)."""
+    return tuple(float(v) for v in np.round(np.asarray(x, float), 9))
+
+
+def _boxes_near(va, vb, margin) -> bool:
+    return bool(np.all(va.min(0) - margin <= vb.max(0)) and np.all(vb.min(0) - margin <= va.max(0)))
+
+
+def _signed_distance_inside(q: np.ndarray, ring: np.ndarray) -> float:
+    """Distance from q to the boundary of convex polygon ``ring``; negative outside."""
+    p0, p1 = ring, np.roll(ring, -1, axis=0)
+    e = p1 - p0
+    length = np.linalg.norm(e, axis=1)
+    ok = length > 1e-12
+    e, p0, length = e[ok], p0[ok], length[ok]
+    inward = np.c_[-e[:, 1], e[:, 0]] / length[:, None]      # CCW ring: left is inside
+    return float(np.min(np.einsum("ij,ij->i", q - p0, inward)))
+
+
+def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
+    """Opposed coplanar faces; the area is the exact intersection of the two face sets."""
+    ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
+    na, nb = g.face_normals(ta), g.face_normals(tb)
+    da, db = np.einsum("ij,ij->i", na, ta[:, 0]), np.einsum("ij,ij->i", nb, tb[:, 0])
+    key_a = np.round(na, 4)
+    out = []
+    for key in np.unique(key_a, axis=0):
+        sa = np.all(key_a == key, axis=1)
+        n = g.unit(key)
+        sb = np.einsum("ij,j->i", nb, n) < -1 + 1e-6
+        if not sb.any():
+            continue
+        for off in np.unique(np.round(da[sa] / tol.contact)):
+            pa = sa & (np.abs(da - off * tol.contact) <= tol.contact)
+            pb = sb & (np.abs(-db - off * tol.contact) <= 1.5 * tol.contact)
+            if not pb.any():
+                continue
+            u, w = _basis(n)
+
+            def section(tris):
+                polys = [np.c_[t @ u, t @ w] for t in tris]
+                polys = [p if _area2(p) > 0 else p[::-1] for p in polys]
+                return mf.CrossSection(polys, mf.FillRule.Positive)
+
+            common = section(ta[pa]) ^ section(tb[pb])
+            area = common.area()
+            if area <= 1e-6:
+                continue
+            pts = np.concatenate([np.asarray(p) for p in common.to_polygons()])
+            cx, cy = pts.mean(axis=0)
+            point = cx * u + cy * w + off * tol.contact * n
+            out.append(Contact(a, b, "planar", round(float(area), 6), _t(point), normal=_t(n)))
+    return out
+
+
+def _area2(p: np.ndarray) -> float:
+    return float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
+
+
+def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
+    """Peg-in-hole fits: faces of a that face faces of b across a small radial gap.
+
+    Detection pairs opposed faces closer than the fit clearance; the axis, radius and
+    axial overlap are then fitted from the matching faces of both parts.
+    """
+    ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
+    na, nb = g.face_normals(ta), g.face_normals(tb)
+    reach = tol.fit_clearance + tol.contact
+    lo, hi = vb.min(0) - reach, vb.max(0) + reach
+    near = np.all(ta.max(axis=1) >= lo, axis=1) & np.all(ta.min(axis=1) <= hi, axis=1)
+    idx = np.flatnonzero(near)
+    near_b = np.all(tb.max(axis=1) >= va.min(0) - reach, axis=1) & np.all(tb.min(axis=1) <= va.max(0) + reach, axis=1)
+    jdx = np.flatnonzero(near_b)
+    if len(idx) == 0 or len(jdx) == 0:
+        return []
+    # a face of a and a face of b facing each other across a gap below the fit clearance,
+    # with overlapping extents
+    opposed = na[idx] @ nb[jdx].T < -0.9                                   # (i, j)
+    gap = np.einsum("jk,ik->ij", nb[jdx], ta[idx].mean(axis=1)) - np.einsum("jk,jk->j", nb[jdx], tb[jdx, 0])[None]
+    lo_a, hi_a = ta[idx].min(axis=1), ta[idx].max(axis=1)
+    lo_b, hi_b = tb[jdx].min(axis=1), tb[jdx].max(axis=1)
+    overlap = np.all((lo_a[:, None] <= hi_b[None] + reach) & (lo_b[None] <= hi_a[:, None] + reach), axis=2)
+    pair = opposed & (np.abs(gap) <= reach) & overlap
+    hit_faces = set(idx[np.flatnonzero(pair.any(axis=1))].tolist())
+    if not hit_faces:
+        return []
+    faces = np.array(sorted(hit_faces))
+    out = []
+    for comp in _face_components(fa, faces, na):
+        normals = na[comp]
+        _, s, vt = np.linalg.svd(normals, full_matrices=False)
+        axis = vt[-1]
+        if np.max(np.abs(normals @ axis)) > 0.1 or s[1] < 0.3 * s[0]:
+            continue  # one flat direction: a planar contact, handled elsewhere
+        centers = ta[comp].mean(axis=1)
+        # p_i = c + r n_i, with c on a line: least squares in (c, r)
+        m = np.zeros((3 * len(comp), 4))
+        m[:, :3] = np.tile(np.eye(3), (len(comp), 1))
+        m[:, 3] = normals.reshape(-1)
+        sol, *_ = np.linalg.lstsq(m, centers.reshape(-1), rcond=None)
+        c, r = sol[:3], sol[3]
+        role = "peg" if r > 0 else "hole"
+        r = abs(r)
+        # faces of b on the same cylinder, facing back
+        rel_b = tb.mean(axis=1) - c
+        rad_b = np.linalg.norm(rel_b - np.outer(rel_b @ axis, axis), axis=1)
+        sag = r * (1 - np.cos(np.pi / tol.circular_segments)) * 2
+        partner = (np.abs(nb @ axis) < 0.1) & (np.abs(rad_b - r) <= reach + sag + 1e-6)
+        if not partner.any():
+            continue
+        za = (ta[comp].reshape(-1, 3) - c) @ axis
+        zb = (tb[partner].reshape(-1, 3) - c) @ axis
+        z0, z1 = max(za.min(), zb.min()), min(za.max(), zb.max())
+        if z1 - z0 <= tol.contact:
+            continue
+        r_b = float(np.median(rad_b[partner]))
+        clearance = abs(r_b - r)
+        cover = min(_angular_cover(normals, axis), _angular_cover(nb[partner], axis))
+        area = 2 * np.pi * r * (z1 - z0) * cover
+        mid = c + axis * 0.5 * (z0 + z1)
+        sign = 1 if axis @ np.array([1e-3, 1e-2, 1.0]) >= 0 else -1   # canonical axis sign
+        out.append(Contact(a, b, "cylindrical", round(float(area), 6), _t(mid),
+                           axis=_t(sign * axis), radius=round(float(r), 6),
+                           clearance=round(float(clearance), 6), role=role))
+    return out
+
+
+def _angular_cover(normals: np.ndarray, axis: np.ndarray) -> float:
+    u, w = _basis(axis)
+    ang = np.degrees(np.arctan2(normals @ w, normals @ u)) % 360
+    bins = np.unique((ang // 10).astype(int))
+    return min(1.0, len(bins) / 36.0) if len(bins) < 34 else 1.0
+
+
+def _face_components(faces: np.ndarray, subset: np.ndarray, normals: np.ndarray,
+                     cos_smooth: float = 0.8) -> list[np.ndarray]:
+    """Smoothly connected groups of the faces in ``subset``: faces sharing a vertex whose
+    normals differ by less than ~37 degrees (a cylinder's facets, not its end faces)."""
+    import networkx as nx
+
+    gph = nx.Graph()
+    gph.add_nodes_from(subset.tolist())
+    by_vertex: dict[int, list[int]] = {}
+    for f in subset:
+        for v in faces[f]:
+            by_vertex.setdefault(int(v), []).append(int(f))
+    for fs in by_vertex.values():
+        for i, f in enumerate(fs):
+            for h in fs[i + 1:]:
+                if normals[f] @ normals[h] > cos_smooth:
+                    gph.add_edge(f, h)
+    return [np.array(sorted(c)) for c in sorted(nx.connected_components(gph), key=min)]
