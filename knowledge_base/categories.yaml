@@ -19,7 +19,7 @@ categories:
 inference:
   round_tolerance: 0.03      # two principal inertias within 3 % -> the part is round
   slender_ratio: 2.0         # height / diameter at or above which a round part is a pin or shaft
-  pin_max_diameter: 6.0      # a slender round part up to this diameter is a pin
+  pin_max_diameter: 8.0      # a slender round part up to this diameter is a pin (dowels)
   flat_ratio: 0.35           # height / diameter at or below which a round part is a disk
   washer_ratio: 0.15         # ... and at or below this, with a bore, a washer
   bore_fraction: 0.9         # solid fraction of the enclosing cylinder below which it has a bore

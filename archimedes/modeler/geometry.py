@@ -120,6 +120,31 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: 
     return np.concatenate(rays), np.concatenate(tri_idx), np.concatenate(ts)
 
 
+def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray) -> np.ndarray:
+    """Whether each ray from ``origins : (k, 3)`` along ``direction`` crosses the interior
+    of the closed mesh ``tris`` (grazing its faces, edges or vertices does not count).
+
+    The ray meets the solid in intervals between consecutive hits; it passes through
+    the interior when the middle of such an interval lies inside. ``(k,)`` bool.
+    """
+    origins = np.asarray(origins, float)
+    d = np.asarray(direction, float)
+    out = np.zeros(len(origins), bool)
+    ray, _, t = ray_hits(origins, d, tris)
+    keep = t > 0
+    ray, t = ray[keep], t[keep]
+    mids, owners = [], []
+    for r in np.unique(ray):
+        ts = np.unique(np.round(t[ray == r], 9))
+        if len(ts) >= 2:
+            mids.append(origins[r] + 0.5 * (ts[:-1] + ts[1:])[:, None] * d)
+            owners.append(np.full(len(ts) - 1, r))
+    if mids:
+        inside = winding_numbers(np.concatenate(mids), tris) > 0.9
+        out[np.concatenate(owners)[inside]] = True
+    return out
+
+
 def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
     """Generalised winding number of ``points : (k, 3)`` w.r.t. the closed mesh ``tris``.
 

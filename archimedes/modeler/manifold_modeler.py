@@ -88,15 +88,12 @@ class ManifoldModeler:
     def visibility(self, points, directions, occluders) -> list[list[bool]]:
         pts = np.asarray(points, float).reshape(-1, 3)
         dirs = np.array([g.unit(d) for d in directions]).reshape(-1, 3)
-        tris = [g.triangles(*self._mesh(o)) for o in occluders]
-        tris = np.concatenate(tris) if tris else np.zeros((0, 3, 3))
+        solids = [g.triangles(*self._mesh(o)) for o in occluders]
         out = np.ones((len(pts), len(dirs)), bool)
         start = 2 * tol.contact  # leave the surface the point lies on
         for j, d in enumerate(dirs):
-            ray, _, t = g.ray_hits(pts + start * d, d, tris)
-            blocked = np.zeros(len(pts), bool)
-            blocked[ray[t > 0]] = True
-            out[:, j] = ~blocked
+            for tris in solids:
+                out[:, j] &= ~g.ray_passes_through(pts + start * d, d, tris)
         return out.tolist()
 
     def properties(self, a: str) -> Properties:

@@ -1,0 +1,226 @@
+"""Assembly input: the library, every input format, and each bad input of issue 2."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+from archimedes.model import Assembly, library_names, load_assembly
+from archimedes.model.categories import infer_category, shape_summary
+from archimedes.modeler.manifold_modeler import mass_properties
+
+LIBRARY = ["bracket", "chain_links", "gearbox", "pattern_wheel", "plug_socket", "tall_stack", "two_handed"]
+
+
+def test_library_lists_every_bundled_entry():
+    assert library_names() == LIBRARY
+
+
+def test_pattern_wheel_is_the_papers_thirteen_parts():
+    asm = load_assembly("pattern_wheel")
+    assert len(asm.parts) == 13
+    cats = [p.category for p in asm.parts.values()]
+    assert cats.count("disk") == 2 and cats.count("pin") == 4 and cats.count("cog") >= 4
+    assert asm.subassemblies[0].parts == ("base_disk", "top_disk")
+    assert asm.welds[0].parts == ("base_disk", "top_disk")
+    base_bottom = asm.parts["base_disk"].bounds[0, 2]
+    assert min(asm.parts[f"pin_{i}"].bounds[0, 2] for i in range(1, 5)) < base_bottom
+
+
+def test_every_input_format_loads_in_millimetres():
+    asm = load_assembly("bracket")
+    sources = {p.name: p.source for p in asm.parts.values()}
+    assert sources["base_plate"].endswith(".stl") and sources["peg_left"].endswith(".obj")
+    assert sources["peg_right"].endswith(".ply") and sources["spacer_left"].endswith(".3mf")
+    assert sources["top_plate"].startswith("dxf:")
+    top = asm.parts["top_plate"]
+    # the DXF outline 60 x 40 with two 6.02 holes, 4 thick, placed at z = 15
+    assert np.allclose(top.bounds, [[-30, -20, 15], [30, 20, 19]], atol=1e-6)
+    vol, _ = mass_properties(top.design_vertices, top.faces)
+    assert vol == pytest.approx(60 * 40 * 4 - 2 * math.pi * 3.01 ** 2 * 4, rel=2e-3)
+
+
+def test_a_glb_scene_is_an_assembly_in_millimetres(tmp_path):
+    lib = load_assembly("plug_socket")
+    assert sorted(lib.parts) == ["plug", "socket"]
+    assert lib.parts["socket"].category == "housing"          # label from the YAML
+    raw = load_assembly(lib.source.replace("assembly.yaml", "plug_socket.glb"))
+    assert raw.parts["plug"].category_inferred
+    assert np.allclose(raw.parts["plug"].bounds, [[-4, -4, 5], [4, 4, 25]], atol=1e-5)
+
+
+def test_inch_units_are_converted(write):
+    asm = load_assembly(write("a.yaml", """
+        units: in
+        parts:
+          - {name: bar, shape: {box: [1, 1, 2]}, pose: {translate: [1, 0, 0]}}
+    """))
+    assert np.allclose(asm.parts["bar"].bounds, [[12.7, -12.7, 0], [38.1, 12.7, 50.8]])
+
+
+def test_categories_are_inferred_from_geometry():
+    from archimedes.model.csg import build_shape, manifold_to_arrays
+    from archimedes.model.yamlio import Where
+
+    def cat(spec):
+        v, f = manifold_to_arrays(build_shape(spec, Where("t")))
+        vol, c = mass_properties(v, f)
+        return infer_category(shape_summary(v, f, vol, c))
+
+    assert cat({"stepped_cylinder": [[2, 10]]}) == "pin"
+    assert cat({"stepped_cylinder": [[20, 80]]}) == "shaft"
+    assert cat({"stepped_cylinder": [[30, 2]], "holes": [{"diameter": 3}]}) == "disk"
+    assert cat({"stepped_cylinder": [[10, 1]], "holes": [{"diameter": 5}]}) == "washer"
+    assert cat({"stepped_cylinder": [[8, 8]], "holes": [{"diameter": 6}]}) == "spacer"
+    assert cat({"box": [10, 10, 30]}) == "block"          # a square bar is not round
+    assert cat({"box": [60, 40, 3]}) == "plate"
+    assert cat({"difference": [{"box": [40, 40, 40]}, {"box": [36, 36, 40], "translate": [0, 0, 2]}]}) == "housing"
+
+
+def test_assembly_data_round_trips():
+    asm = load_assembly("pattern_wheel")
+    data = json.loads(json.dumps(asm.to_data()))
+    back = Assembly.from_data(data)
+    assert back.names == asm.names
+    assert np.allclose(back.parts["pin_1"].design_vertices, asm.parts["pin_1"].design_vertices)
+    assert back.welds == asm.welds and back.subassemblies == asm.subassemblies
+
+
+# --- bad input: one clear line, exit status 2, no traceback -----------------------------
+
+def _fails(run_cli, path, *needles):
+    code, out, err = run_cli("check", path)
+    assert code == 2, (out, err)
+    assert "Traceback" not in err and err.count("\n") == 1, err
+    for needle in needles:
+        assert needle in err, err
+    return err
+
+
+def test_yaml_syntax_error_names_its_line(write, run_cli):
+    p = write("bad.yaml", "units: mm\nparts:\n  - name: a\n    shape: {box: [1, 1, 1]\n")
+    _fails(run_cli, p, "bad.yaml:", "YAML syntax error")
+
+
+def test_unknown_key_suggests_the_right_one(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - name: disk
+            shape: {stepped_cylinder: [[10, 1]], holes: [{diamter: 2}]}
+    """)
+    _fails(run_cli, p, "a.yaml:5", "part 'disk'", "unknown key 'diamter'", "did you mean 'diameter'")
+
+
+def test_missing_units(write, run_cli):
+    p = write("a.yaml", "parts:\n  - {name: a, shape: {box: [1, 1, 1]}}\n")
+    _fails(run_cli, p, "a.yaml", "missing 'units'")
+
+
+def test_unknown_units(write, run_cli):
+    p = write("a.yaml", "units: furlong\nparts:\n  - {name: a, shape: {box: [1, 1, 1]}}\n")
+    _fails(run_cli, p, "a.yaml:1", "unknown units 'furlong'")
+
+
+def test_missing_mesh_file(write, run_cli):
+    p = write("a.yaml", "units: mm\nparts:\n  - {name: a, mesh: nowhere.stl}\n")
+    _fails(run_cli, p, "part 'a'", "nowhere.stl", "not found")
+
+
+def _open_box(path, holes: int):
+    box = trimesh.creation.box((10, 10, 10))
+    keep = np.ones(len(box.faces), bool)
+    keep[:holes] = False
+    trimesh.Trimesh(box.vertices, box.faces[keep], process=False).export(path)
+
+
+def test_a_mesh_with_a_small_hole_is_repaired_and_reported(tmp_path, write, run_cli):
+    _open_box(tmp_path / "open.stl", holes=1)
+    p = write("a.yaml", "units: mm\nparts:\n  - {name: a, mesh: open.stl}\n")
+    code, out, err = run_cli("check", p)
+    assert code == 0, err
+    assert "not watertight; repaired by trimesh" in out
+
+
+def test_an_unrepairable_open_mesh_fails(tmp_path, write, run_cli):
+    sheet = trimesh.Trimesh([[0, 0, 0], [10, 0, 0], [0, 10, 0], [10, 10, 0.5]], [[0, 1, 2], [1, 3, 2]])
+    sheet.export(tmp_path / "sheet.stl")
+    p = write("a.yaml", "units: mm\nparts:\n  - {name: a, mesh: sheet.stl}\n")
+    _fails(run_cli, p, "part 'a'", "sheet.stl", "not watertight")
+
+
+def test_interpenetrating_parts_name_the_pair_and_the_volume(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - {name: left, shape: {box: [10, 10, 10]}}
+          - {name: right, shape: {box: [10, 10, 10]}, pose: {translate: [9, 0, 0]}}
+    """)
+    _fails(run_cli, p, "'left' and 'right' interpenetrate", "100 mm^3")
+
+
+def test_duplicate_part_names(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - {name: a, shape: {box: [1, 1, 1]}}
+          - {name: a, shape: {box: [1, 1, 1]}, pose: {translate: [5, 0, 0]}}
+    """)
+    _fails(run_cli, p, "a.yaml:5", "part 'a'", "duplicate part name")
+
+
+def test_empty_assembly(write, run_cli):
+    _fails(run_cli, write("a.yaml", "units: mm\nparts: []\n"), "no parts")
+    _fails(run_cli, write("b.yaml", ""), "empty")
+
+
+def test_weld_naming_an_unknown_part(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - {name: base, shape: {box: [10, 10, 1]}}
+          - {name: top, shape: {box: [5, 5, 1]}, pose: {translate: [0, 0, 1]}}
+        welds:
+          - {name: w, parts: [base, tpo], points: [[2.5, 0, 1]]}
+    """)
+    _fails(run_cli, p, "weld 'w'", "unknown part 'tpo'", "did you mean 'top'")
+
+
+def test_subassembly_naming_an_unknown_part(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - {name: base, shape: {box: [10, 10, 1]}}
+        subassemblies:
+          - {name: s, parts: [bsae]}
+    """)
+    _fails(run_cli, p, "subassembly 's'", "unknown part 'bsae'", "did you mean 'base'")
+
+
+def test_unknown_category_and_material(write, run_cli):
+    p = write("a.yaml", "units: mm\nparts:\n  - {name: a, category: pn, shape: {box: [1, 1, 1]}}\n")
+    _fails(run_cli, p, "unknown category 'pn'", "did you mean 'pin'")
+    p = write("b.yaml", "units: mm\nparts:\n  - {name: a, material: stel, shape: {box: [1, 1, 1]}}\n")
+    _fails(run_cli, p, "unknown material 'stel'", "did you mean 'steel'")
+
+
+def test_a_missing_assembly_path(run_cli, tmp_path):
+    _fails(run_cli, tmp_path / "nothing.yaml", "nothing.yaml", "no such file")
+
+
+def test_a_shape_whose_holes_remove_everything(write, run_cli):
+    p = write("a.yaml", "units: mm\nparts:\n  - {name: a, shape: {stepped_cylinder: [[2, 1]], holes: [{diameter: 5}]}}\n")
+    _fails(run_cli, p, "part 'a'", "empty")
+
+
+def test_a_non_rigid_pose_matrix(write, run_cli):
+    p = write("a.yaml", """
+        units: mm
+        parts:
+          - name: a
+            shape: {box: [1, 1, 1]}
+            pose: {matrix: [[2, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]}
+    """)
+    _fails(run_cli, p, "part 'a'", "not a rigid transform")

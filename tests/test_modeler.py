@@ -1,0 +1,191 @@
+"""The modeler's queries against hand-computed answers on primitives."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from archimedes.constants import tol
+from archimedes.model import load_assembly
+from archimedes.modeler import ManifoldModeler, Modeler
+from archimedes.modeler import geometry as g
+from archimedes.model.csg import build_shape, manifold_to_arrays
+from archimedes.model.yamlio import Where
+
+
+def solid(spec):
+    return manifold_to_arrays(build_shape(spec, Where("test")))
+
+
+def assembly(write, parts_yaml, welds=""):
+    path = write("a/assembly.yaml", "units: mm\nparts:\n" + parts_yaml + welds)
+    return load_assembly(path)
+
+
+PIN_IN_DISK = """
+  - {name: disk, shape: {stepped_cylinder: [[20, 2]], holes: [{diameter: 2.04}]}}
+  - {name: pin, shape: {stepped_cylinder: [[2.0, 6]]}, pose: {translate: [0, 0, -2]}}
+"""
+
+
+def test_in_process_modeler_implements_the_protocol(write):
+    assert isinstance(ManifoldModeler(assembly(write, PIN_IN_DISK)), Modeler)
+
+
+def test_pin_in_hole_is_free_along_its_axis_and_blocked_sideways(write):
+    m = ManifoldModeler(assembly(write, PIN_IN_DISK))
+    assert not m.collides_along("pin", "disk", (0, 0, 1))
+    assert not m.collides_along("pin", "disk", (0, 0, -1))
+    for d in [(1, 0, 0), (0, 1, 0), (-1, 1, 0), (1, 0, 0.3)]:
+        assert m.collides_along("pin", "disk", d)
+    # sideways it moves only through the radial clearance, 0.02 mm
+    assert m.free_distance("pin", "disk", (1, 0, 0)) == pytest.approx(0.02, abs=1e-6)
+
+
+def test_free_distance_matches_the_gap(write):
+    asm = assembly(write, """
+  - {name: a, shape: {box: [2, 2, 2]}}
+  - {name: b, shape: {box: [2, 40, 4]}, pose: {translate: [7.5, 0, -1]}}
+""")
+    m = ManifoldModeler(asm)
+    assert m.free_distance("a", "b", (1, 0, 0)) == pytest.approx(5.5, abs=1e-9)
+    assert m.free_distance("a", "b", (-1, 0, 0)) == math.inf
+    # along a diagonal the corner of a meets b's face after 5.5 / cos(45 deg)
+    assert m.free_distance("a", "b", (1, 1, 0)) == pytest.approx(5.5 * math.sqrt(2), abs=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(gap=st.floats(0.05, 30.0), dy=st.floats(-1.5, 1.5), dz=st.floats(-1.5, 1.5),
+       angle=st.floats(-60.0, 60.0))
+def test_free_distance_between_boxes_is_the_analytic_value(gap, dy, dz, angle):
+    va, fa = solid({"box": [2, 2, 2]})
+    vb, fb = solid({"box": [1, 2, 2]})
+    vb = vb + np.array([1.0 + gap + 0.5, dy, dz])
+    d = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle)), 0.0])
+    got = g.free_distance(va, fa, vb, fb, d)
+    # moving the unit-height-2 boxes along d in the xy plane: they meet when the x gap
+    # closes, provided the y ranges still overlap then
+    t = gap / d[0]
+    y_shift = t * d[1]
+    overlap_y = min(1 + y_shift, 1 + dy) - max(-1 + y_shift, -1 + dy)
+    # the tolerance model: a clip shallower than the contact tolerance is a graze, so
+    # overlaps within a few tolerances of zero may go either way
+    if overlap_y > 5 * tol.contact:
+        assert got == pytest.approx(t, abs=1e-7)
+    elif overlap_y < -tol.contact:
+        assert got == math.inf
+
+
+def test_a_thin_wall_is_not_missed():
+    va, fa = solid({"box": [1, 1, 1]})
+    vw, fw = solid({"box": [0.02, 10, 10], "translate": [30, 0, -5]})
+    assert g.free_distance(va, fa, vw, fw, (1, 0, 0)) == pytest.approx(30 - 0.5 - 0.01, abs=1e-9)
+
+
+def test_resting_and_sliding_contact_does_not_block(write):
+    m = ManifoldModeler(assembly(write, """
+  - {name: lower, shape: {stepped_cylinder: [[20, 2]]}}
+  - {name: upper, shape: {stepped_cylinder: [[10, 2]]}, pose: {translate: [0, 0, 2]}}
+"""))
+    assert not m.collides_along("upper", "lower", (0, 0, 1))
+    assert not m.collides_along("upper", "lower", (1, 0, 0))      # slides off
+    assert m.free_distance("upper", "lower", (0, 0, -1)) == 0.0   # rests on it
+
+
+def test_contact_area_of_stacked_disks(write):
+    m = ManifoldModeler(assembly(write, """
+  - {name: lower, shape: {stepped_cylinder: [[20, 2]]}}
+  - {name: upper, shape: {stepped_cylinder: [[10, 2]]}, pose: {translate: [0, 0, 2]}}
+"""))
+    (c,) = m.contacts("upper", "lower")
+    n = tol.circular_segments
+    polygon_area = 0.5 * n * 5.0 ** 2 * math.sin(2 * math.pi / n)   # the 48-gon of radius 5
+    assert c.kind == "planar"
+    assert c.area == pytest.approx(polygon_area, rel=1e-6)
+    assert c.area == pytest.approx(math.pi * 25, rel=0.01)
+    assert c.normal == pytest.approx((0, 0, -1))
+
+
+def test_peg_in_hole_contact_is_cylindrical_with_its_axis(write):
+    m = ManifoldModeler(assembly(write, PIN_IN_DISK))
+    (c,) = m.contacts("pin", "disk")
+    assert c.kind == "cylindrical" and c.role == "peg"
+    assert c.axis == pytest.approx((0, 0, 1))
+    assert c.radius == pytest.approx(1.0, abs=0.01)
+    assert c.clearance == pytest.approx(0.02, abs=0.005)
+    assert c.area == pytest.approx(2 * math.pi * 1.0 * 2.0, rel=0.02)   # over the disk's 2 mm
+    (back,) = m.contacts("disk", "pin")
+    assert back.role == "hole"
+
+
+def test_weld_point_is_hidden_by_an_occluding_part(write):
+    asm = assembly(write, """
+  - {name: base, shape: {box: [20, 20, 2]}}
+  - {name: top, shape: {box: [10, 10, 2]}, pose: {translate: [0, 0, 2]}}
+  - {name: cover, shape: {box: [30, 30, 1]}, pose: {translate: [0, 0, 10]}}
+""", """
+welds:
+  - {name: w, parts: [base, top], points: [[5, 0, 2]], approach: [0, 0, 1]}
+""")
+    m = ManifoldModeler(asm)
+    point = asm.welds[0].points
+    assert m.visibility(point, [(0, 0, 1)], ["base", "top"]) == [[True]]
+    assert m.visibility(point, [(0, 0, 1)], ["base", "top", "cover"]) == [[False]]
+    # from the side, under the cover, the beam still reaches it
+    assert m.visibility(point, [(1, 0, 0.2)], ["base", "top", "cover"]) == [[True]]
+
+
+def test_support_penetration_and_interference(write):
+    m = ManifoldModeler(assembly(write, PIN_IN_DISK))
+    assert m.support_penetration("pin", (0, 0, 0), (0, 0, 1)) == pytest.approx(2.0)
+    assert m.support_penetration("disk", (0, 0, 0), (0, 0, 1)) == 0.0
+    assert m.interference("pin", "disk") == pytest.approx(0.0, abs=tol.interference)
+
+
+def test_mass_properties_bounds_and_resting_poses(write):
+    m = ManifoldModeler(assembly(write, """
+  - {name: brick, material: steel, shape: {box: [40, 20, 10]}}
+"""))
+    p = m.properties("brick")
+    assert p.volume == pytest.approx(8000.0)
+    assert p.mass == pytest.approx(8000 * 7.85 / 1000)
+    assert p.center_of_mass == pytest.approx((0, 0, 5))
+    assert p.sphere_radius == pytest.approx(math.sqrt(20 ** 2 + 10 ** 2 + 5 ** 2), rel=2e-3)
+    poses = m.stable_poses("brick")
+    assert len(poses) == 6 and all(r.stable for r in poses)
+    best = poses[0]
+    assert best.height == pytest.approx(5.0)                 # lying flat is the most stable
+    assert abs(best.down[2]) == pytest.approx(1.0)
+    assert best.tip_angle_deg == pytest.approx(math.degrees(math.atan2(10, 5)))
+    area, outline = m.footprint("brick", (0, 0, -1))
+    assert area == pytest.approx(800.0) and len(outline) == 4
+
+
+def test_tall_pin_topples_more_easily_on_its_end(write):
+    m = ManifoldModeler(assembly(write, """
+  - {name: pin, shape: {stepped_cylinder: [[1.5, 4.4]]}}
+"""))
+    ends = [r for r in m.stable_poses("pin") if abs(r.down[2]) > 0.99]
+    inradius = 0.75 * math.cos(math.pi / tol.circular_segments)     # of the 48-gon end face
+    assert ends and ends[0].tip_angle_deg == pytest.approx(math.degrees(math.atan2(inradius, 2.2)), rel=1e-6)
+    sides = [r for r in m.stable_poses("pin") if abs(r.down[2]) < 0.01]
+    assert sides[0].tip_angle_deg < ends[0].tip_angle_deg            # lying down, it rolls
+
+
+def test_pattern_wheel_relations_the_planner_needs():
+    asm = load_assembly("pattern_wheel")
+    m = ManifoldModeler(asm)
+    # the pins stick out 0.8 mm below the base disk
+    assert m.support_penetration("pin_1", (0, 0, 0), (0, 0, 1)) == pytest.approx(0.8)
+    # the wheel covers the weld spots from above; the cogs do not
+    pts = asm.welds[0].points
+    assert all(not v[0] for v in m.visibility(pts, [(0, 0, 1)], ["wheel"]))
+    assert all(v[0] for v in m.visibility(pts, [(0, 0, 1)], ["cog_1", "cog_2", "arbor"]))
+    # a cog is onserted on its pin: a cylindrical fit, the cog being the hole
+    fits = [c for c in m.contacts("cog_1", "pin_1") if c.kind == "cylindrical"]
+    assert fits and fits[0].role == "hole"
+    # the pin can be removed downwards but not upwards (the wheel is over it)
+    assert m.collides_along("pin_1", "wheel", (0, 0, 1))
+    assert not m.collides_along("pin_1", "base_disk", (0, 0, -1))
