@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..modeler.geometry import face_normals, triangles
+from ..optional import pybullet
 
 
 @dataclass
@@ -25,7 +26,7 @@ class Body:
 
 
 def _view(center, radius, azimuth_deg, elevation_deg, width, height):
-    import pybullet as p
+    p = pybullet()
 
     az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
     eye_dir = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
@@ -46,8 +47,7 @@ def render_rgb(bodies: list[Body], width=1200, height=900, azimuth_deg=-50.0, el
     segment : (height, width) int
         Index into ``bodies`` of the body seen at each pixel, -1 for background.
     """
-    import pybullet as p
-
+    p = pybullet()
     scale = 1e-3  # draw in metres: pybullet's numerics are tuned for them
     cid = p.connect(p.DIRECT)
     try:
