@@ -29,3 +29,9 @@ def run_cli(capsys):
         return code, out, err
 
     return _run
+
+
+# test helpers (step_writer) import from this folder
+import sys as _sys
+
+_sys.path.insert(0, str(Path(__file__).parent))

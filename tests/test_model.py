@@ -51,6 +51,33 @@ def test_a_glb_scene_is_an_assembly_in_millimetres(tmp_path):
     assert np.allclose(raw.parts["plug"].bounds, [[-4, -4, 5], [4, 4, 25]], atol=1e-5)
 
 
+def test_step_files_load_through_cascadio(tmp_path, write):
+    pytest.importorskip("cascadio")
+    from step_writer import box_step
+
+    (tmp_path / "block.step").write_text(box_step((0, 0, 0), (10, 20, 5)))
+    scene = load_assembly(tmp_path / "block.step")          # a STEP file is an assembly
+    (part,) = scene.parts.values()
+    assert np.allclose(part.bounds, [[0, 0, 0], [10, 20, 5]], atol=1e-5)   # metres -> mm
+    asm = load_assembly(write("a.yaml", """
+        units: mm
+        parts:
+          - {name: block, mesh: block.step, pose: {translate: [0, 0, 1]}}
+    """))
+    assert asm.parts["block"].solid.volume() == pytest.approx(1000.0, rel=1e-5)
+
+
+def test_step_without_the_extra_says_what_to_install(tmp_path, run_cli, monkeypatch):
+    import sys
+
+    from step_writer import box_step
+
+    (tmp_path / "block.step").write_text(box_step((0, 0, 0), (1, 1, 1)))
+    monkeypatch.setitem(sys.modules, "cascadio", None)        # as if not installed
+    code, _, err = run_cli("check", tmp_path / "block.step")
+    assert code == 2 and "pip install 'archimedes[step]'" in err
+
+
 def test_inch_units_are_converted(write):
     asm = load_assembly(write("a.yaml", """
         units: in
