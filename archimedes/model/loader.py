@@ -176,7 +176,7 @@ def _part_from_spec(name: str, spec, w: Where, base: Path, scale: float, warning
     fpath = (base / str(ref["file"])).resolve()
     try:
         if kind == "mesh":
-            mesh = load_mesh(fpath, file_units or _units_of(scale), warnings)
+            mesh = load_mesh(fpath, file_units, _units_of(scale), warnings)
         else:
             mesh = load_dxf(fpath, file_units, ref.get("layer"), warnings)
     except InputError as exc:

@@ -89,8 +89,12 @@ def _scene_units(scene, suffix: str) -> str:
     return DEFAULT_UNITS.get(suffix, "mm")
 
 
-def load_mesh(path: Path, units: str | None, warnings: list[str]):
-    """One solid from a mesh file, in mm in the file's frame. A scene is merged to one body."""
+def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[str]):
+    """One solid from a mesh file, in mm in the file's frame. A scene is merged to one body.
+
+    ``units`` overrides the file; otherwise a format that carries units (glTF, 3MF,
+    STEP) keeps its own, and a unitless one (STL, OBJ, PLY) is in ``default_units``.
+    """
     trimesh = _trimesh()
     loaded = _load_any(path)
     suffix = path.suffix.lower()
@@ -100,7 +104,7 @@ def load_mesh(path: Path, units: str | None, warnings: list[str]):
             raise InputError("file holds no geometry", str(path))
         mesh = loaded.to_mesh() if hasattr(loaded, "to_mesh") else loaded.dump(concatenate=True)
     else:
-        scale = _scale(units or "mm", str(path))
+        scale = _scale(units or default_units, str(path))
         mesh = loaded
     if not hasattr(mesh, "faces") or len(getattr(mesh, "faces", [])) == 0:
         raise InputError("file holds no triangles (a point cloud or an empty mesh?)", str(path))
