@@ -46,6 +46,76 @@ def cmd_show(args) -> int:
     return 0
 
 
+def _relations(asm):
+    from .modeler import ManifoldModeler
+    from .relations import analyze
+
+    return analyze(asm, ManifoldModeler(asm))
+
+
+def cmd_analyze(args) -> int:
+    from .fileio import atomic_write
+    from .relations import direction_name
+
+    asm = _assembly(args.assembly)
+    rel = _relations(asm)
+    kinds = {}
+    for _, _, data in rel.contacts.edges(data=True):
+        for c in data["contacts"]:
+            kinds[c.kind] = kinds.get(c.kind, 0) + 1
+    lines = [f"{asm.name}: {len(asm.parts)} parts, {rel.contacts.number_of_edges()} touching pairs "
+             f"({', '.join(f'{n} {k}' for k, n in sorted(kinds.items())) or 'no contacts'})",
+             "candidate directions: " + " ".join(direction_name(d) for d in rel.directions)]
+    if rel.removal_order:
+        lines.append("assembly order (one feasible sequence; direction of insertion):")
+        for p in reversed(rel.removal_order):
+            d = rel.removal_direction[p]
+            into = "base" if d is None else "along " + direction_name(tuple(-x for x in d))
+            lines.append(f"  {p:<16} {into}")
+    lines.append(("unidirectional" if rel.unidirectional else "multi-directional")
+                 + f" precedence: {rel.precedence.number_of_edges()} constraints, kernel "
+                 f"{rel.kernel.number_of_edges()} edges:")
+    for u, v in sorted(rel.kernel.edges()):
+        lines.append(f"  {u} before {v}")
+    for g in rel.groups:
+        lines.append(("needs subassemblies: " if g.kind == "subassembly" else "INTERLOCKED: ") + g.describe())
+    data = rel.to_data()
+    if args.mobility:
+        data["mobility"] = {p: {k: (None if v == float("inf") else round(v, 6)) for k, v in m.items()}
+                            for p, m in rel.mobility().items()}
+        lines.append("free distance (mm) of each part along each direction, assembled:")
+        for p, m in data["mobility"].items():
+            lines.append(f"  {p:<16} " + "  ".join(f"{k} {'free' if v is None else f'{v:g}'}" for k, v in m.items()))
+    print("\n".join(lines))
+    if args.out:
+        atomic_write(args.out, json.dumps(data, indent=2, sort_keys=True) + "\n")
+        print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_explode(args) -> int:
+    from .relations.exploded import exploded_offsets
+    from .viz import Body, write_view
+    from .viz.colors import part_color
+
+    asm = _assembly(args.assembly)
+    rel = _relations(asm)
+    if any(g.kind == "interlocked" for g in rel.groups):
+        from .errors import InputError
+
+        note = "; ".join(g.describe() for g in rel.groups)
+        raise InputError(f"no exploded view: {note}", asm.source)
+    off = exploded_offsets(asm, rel)
+    bodies = [Body(p.name, p.design_vertices + off[p.name], p.faces, part_color(p), p.name)
+              for p in asm.parts.values()]
+    kind = ("levels of the precedence kernel" if rel.unidirectional and not rel.groups
+            else "each part, or subassembly, along its removal direction")
+    out = write_view(bodies, args.out, f"{asm.name}: exploded view", kind,
+                     {p.name: f"{p.category}" for p in asm.parts.values()}, elevation_deg=16)
+    print(f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
@@ -59,6 +129,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("analyze", help="deduce contacts, blocking, precedence and its kernel")
+    p.add_argument("assembly", help=asm_help)
+    p.add_argument("--out", help="write the relations as JSON")
+    p.add_argument("--mobility", action="store_true",
+                   help="also give each part's free distance along every direction")
+    p.set_defaults(func=cmd_analyze)
+
+    p = sub.add_parser("explode", help="the automatic exploded view (.png, .html or .glb)")
+    p.add_argument("assembly", help=asm_help)
+    p.add_argument("--out", required=True, help="output file; its extension picks the format")
+    p.set_defaults(func=cmd_explode)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

@@ -78,6 +78,26 @@ def test_free_distance_between_boxes_is_the_analytic_value(gap, dy, dz, angle):
         assert got == math.inf
 
 
+def test_crossed_bars_meet_edge_on_edge():
+    # no vertex of either bar ever touches a face of the other: only edge-edge contact
+    va, fa = solid({"box": [20, 2, 2]})                                   # along x
+    vb, fb = solid({"box": [2, 20, 2], "translate": [0, 0, 7]})           # along y, above
+    vb = g.shrink(vb, fb, 0.0)
+    rot = np.array([[1, 0, 0], [0, np.cos(0.3), -np.sin(0.3)], [0, np.sin(0.3), np.cos(0.3)]])
+    va = va @ rot.T                                                       # tilt one bar
+    d = np.array([0.0, 0.0, 1.0])
+    top_edge = (va @ d).max()
+    got = g.free_distance(va, fa, vb, fb, d)
+    assert got == pytest.approx(7 - top_edge, abs=1e-9)
+
+
+def test_linked_chain_links_collide_after_eleven_millimetres():
+    asm = load_assembly("chain_links")
+    m = ManifoldModeler(asm)
+    assert m.free_distance("link_1", "link_2", (1, 0, 0)) == pytest.approx(11.0, abs=1e-9)
+    assert m.free_distance("link_1", "link_2", (-1, 0, 0)) == 0.0
+
+
 def test_a_thin_wall_is_not_missed():
     va, fa = solid({"box": [1, 1, 1]})
     vw, fw = solid({"box": [0.02, 10, 10], "translate": [30, 0, -5]})

@@ -84,9 +84,21 @@ def load_assembly(path_or_name: str | Path, check_interference: bool = True) -> 
 # --- YAML -----------------------------------------------------------------------------
 
 def _from_yaml(path: Path) -> Assembly:
+    return _from_spec(read_yaml(path), path)
+
+
+def assembly_from_spec(spec: dict, name: str = "generated", check_interference: bool = True) -> Assembly:
+    """An assembly from spec data in the YAML format (for generated assemblies); mesh and
+    DXF paths are relative to the working directory."""
+    asm = _from_spec(spec, Path(name) / "assembly.yaml")
+    asm.source = name
+    _validate(asm, check_interference)
+    return asm
+
+
+def _from_spec(data, path: Path) -> Assembly:
     from .meshes import load_scene
 
-    data = read_yaml(path)
     where = Where(path)
     if data is None:
         raise where.error("the file is empty; an assembly needs 'units' and 'parts'")

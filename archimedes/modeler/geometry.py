@@ -233,14 +233,31 @@ class _Solid:
         return v[self.edges[:, 0]], v[self.edges[:, 1]], self.tris + offset, self.samples + offset
 
 
+def _box_mask(lo_pts, hi_pts, lo, hi, eps):
+    """Rows whose box [lo_pts, hi_pts] meets the box [lo, hi] (expanded by eps)."""
+    return np.all(lo_pts <= hi + eps, axis=1) & np.all(hi_pts >= lo - eps, axis=1)
+
+
 def _penetrates(a: _Solid, b: _Solid, offset, eps: float) -> bool:
     pa, qa, ta, sa = a.moved(offset)
     pb, qb, tb, sb = b.moved(np.zeros(3))
-    if _strict_crossings(pa, qa, tb, eps) or _strict_crossings(pb, qb, ta, eps):
+    lo = np.maximum(ta.reshape(-1, 3).min(0), tb.reshape(-1, 3).min(0))
+    hi = np.minimum(ta.reshape(-1, 3).max(0), tb.reshape(-1, 3).max(0))
+    if np.any(lo > hi + eps):
+        return False                      # the boxes do not even meet
+    # only features inside the common box can take part in an overlap
+    ea = _box_mask(np.minimum(pa, qa), np.maximum(pa, qa), lo, hi, eps)
+    eb = _box_mask(np.minimum(pb, qb), np.maximum(pb, qb), lo, hi, eps)
+    fa = _box_mask(ta.min(axis=1), ta.max(axis=1), lo, hi, eps)
+    fb = _box_mask(tb.min(axis=1), tb.max(axis=1), lo, hi, eps)
+    if _strict_crossings(pa[ea], qa[ea], tb[fb], eps) or _strict_crossings(pb[eb], qb[eb], ta[fa], eps):
         return True
-    if np.any(winding_numbers(sa, tb) > 0.95):
+    # winding numbers need the whole closed mesh, but only for points in the common box
+    ia = _box_mask(sa, sa, lo, hi, eps)
+    if ia.any() and np.any(winding_numbers(sa[ia], tb) > 0.95):
         return True
-    return bool(np.any(winding_numbers(sb, ta) > 0.95))
+    ib = _box_mask(sb, sb, lo, hi, eps)
+    return bool(ib.any() and np.any(winding_numbers(sb[ib], ta) > 0.95))
 
 
 def penetrates(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray,
@@ -274,7 +291,7 @@ def _edge_edge_times(pa, ua, pb, ub, d, t_min):
         uxd = np.cross(np.broadcast_to(u, w.shape), d)
         r = -np.einsum("kmj,kmj->km", w, uxd) / safe
         uxv = np.cross(np.broadcast_to(u, w.shape), np.broadcast_to(v, w.shape))
-        t = np.einsum("kmj,kmj->km", w, uxv) / safe
+        t = -np.einsum("kmj,kmj->km", w, uxv) / safe
         e = 1e-9
         good = ok & (s >= -e) & (s <= 1 + e) & (r >= -e) & (r <= 1 + e) & (t >= t_min)
         out.append(t[good])
@@ -312,7 +329,7 @@ def _aabb(v):
 
 
 def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray,
-                  direction, contact: float | None = None) -> float:
+                  direction, contact: float | None = None, snap: bool = True) -> float:
     """How far solid A translates along ``direction`` before it penetrates solid B.
 
     Parameters
@@ -325,6 +342,10 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
         Direction of A's motion (normalised here).
     contact : float, optional
         Contact tolerance (mm); defaults to ``tol.contact``.
+    snap : bool
+        Refine the distance to the un-eroded contact (exact to 1e-6 mm); without it the
+        answer may be up to ``contact / 2`` long, which is enough to know *whether* A
+        collides.
 
     Returns
     -------
@@ -362,6 +383,8 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     for t0, t1 in zip(times, nxt):
         step = min(contact, 0.5 * (t1 - t0))
         if _penetrates(solid_a, solid_b, (t0 + step) * d, eps):
+            if not snap:
+                return float(t0)
             # The eroded A meets B up to contact/2 late: snap to the first contact event of
             # the true A in that window.
             exact = _contact_events(va, fa, vb, fb, d, -contact)
@@ -372,15 +395,42 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
 
 def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
     """Times at which a vertex of A meets a face of B it enters, a vertex of B meets a face
-    of A, or an edge of A meets an edge of B, as A translates along unit ``d``."""
+    of A, or an edge of A meets an edge of B, as A translates along unit ``d``.
+
+    Only features whose silhouettes across ``d`` can meet are paired."""
+    u = np.cross(d, [1.0, 0, 0] if abs(d[0]) < 0.9 else [0, 1.0, 0])
+    u /= np.linalg.norm(u)
+    basis = np.c_[u, np.cross(d, u)]                       # (3, 2): coordinates across d
     ta, tb = triangles(va, fa), triangles(vb, fb)
     na, nb = face_normals(ta), face_normals(tb)
+    pa2, pb2 = va @ basis, vb @ basis
+    lo = np.maximum(pa2.min(0), pb2.min(0)) - tol.contact
+    hi = np.minimum(pa2.max(0), pb2.max(0)) + tol.contact
+    if np.any(lo > hi):
+        return np.zeros(0)
+
+    def within(points2):
+        return np.all((points2 >= lo) & (points2 <= hi), axis=1)
+
+    def tri_within(tris):
+        t2 = tris @ basis
+        return np.all(t2.min(axis=1) <= hi, axis=1) & np.all(t2.max(axis=1) >= lo, axis=1)
+
+    sa, sb = tri_within(ta), tri_within(tb)
     cands = []
-    _, tri, t = ray_hits(va, d, tb)
-    cands.append(t[(t >= t_min) & (nb[tri] @ d < -tol.parallel)])
-    _, tri, t = ray_hits(vb, -d, ta)          # B moves along -d relative to A
-    cands.append(t[(t >= t_min) & (na[tri] @ d > tol.parallel)])
+    ia = within(pa2)
+    _, tri, t = ray_hits(va[ia], d, tb[sb])
+    cands.append(t[(t >= t_min) & (nb[sb][tri] @ d < -tol.parallel)])
+    ib = within(pb2)
+    _, tri, t = ray_hits(vb[ib], -d, ta[sa])          # B moves along -d relative to A
+    cands.append(t[(t >= t_min) & (na[sa][tri] @ d > tol.parallel)])
     ea, eb = feature_edges(va, fa), feature_edges(vb, fb)
+
+    def edge_within(v2, e):
+        p, q = v2[e[:, 0]], v2[e[:, 1]]
+        return np.all(np.minimum(p, q) <= hi, axis=1) & np.all(np.maximum(p, q) >= lo, axis=1)
+
+    ea, eb = ea[edge_within(pa2, ea)], eb[edge_within(pb2, eb)]
     cands.append(_edge_edge_times(va[ea[:, 0]], va[ea[:, 1]] - va[ea[:, 0]],
                                   vb[eb[:, 0]], vb[eb[:, 1]] - vb[eb[:, 0]], d, t_min))
     return np.concatenate(cands)

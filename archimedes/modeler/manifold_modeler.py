@@ -71,13 +71,14 @@ class ManifoldModeler:
         return self._free_distance(a, b, tuple(float(x) for x in g.unit(direction)))
 
     @lru_cache(maxsize=100_000)
-    def _free_distance(self, a: str, b: str, d: tuple) -> float:
+    def _free_distance(self, a: str, b: str, d: tuple, snap: bool = True) -> float:
         va, fa = self._mesh(a)
         vb, fb = self._mesh(b)
-        return g.free_distance(va, fa, vb, fb, d)
+        return g.free_distance(va, fa, vb, fb, d, snap=snap)
 
     def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
-        return bool(np.isfinite(self.free_distance(a, b, direction)))
+        d = tuple(float(x) for x in g.unit(direction))
+        return bool(np.isfinite(self._free_distance(a, b, d, snap=False)))
 
     def support_penetration(self, a: str, plane_point, plane_normal) -> float:
         n = g.unit(plane_normal)

@@ -58,12 +58,12 @@ def html_text(bodies: list[Body], title: str, subtitle: str, info: dict[str, str
 
 
 def write_view(bodies: list[Body], out: str | Path, title: str, subtitle: str = "",
-               info: dict[str, str] | None = None) -> Path:
+               info: dict[str, str] | None = None, elevation_deg: float = 28.0) -> Path:
     """Write ``bodies`` to ``out`` as PNG, GLB or HTML according to its extension."""
     out = Path(out)
     suffix = out.suffix.lower()
     if suffix == ".png":
-        data = labelled_png(bodies, title, subtitle)
+        data = labelled_png(bodies, title, subtitle, elevation_deg=elevation_deg)
     elif suffix == ".glb":
         data = glb_bytes(bodies)
     elif suffix == ".html":

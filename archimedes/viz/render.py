@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..modeler.geometry import face_normals, triangles
-from ..optional import pybullet
+from ..optional import pybullet, quiet_stdout
 
 
 @dataclass
@@ -49,7 +49,8 @@ def render_rgb(bodies: list[Body], width=1200, height=900, azimuth_deg=-50.0, el
     """
     p = pybullet()
     scale = 1e-3  # draw in metres: pybullet's numerics are tuned for them
-    cid = p.connect(p.DIRECT)
+    with quiet_stdout():
+        cid = p.connect(p.DIRECT)
     try:
         all_v = np.concatenate([b.vertices for b in bodies]) * scale
         lo, hi = all_v.min(axis=0), all_v.max(axis=0)

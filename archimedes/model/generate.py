@@ -1,0 +1,41 @@
+"""Synthetic assemblies of any size, for tests and the benchmark."""
+
+from __future__ import annotations
+
+import math
+
+from .assembly import Assembly
+from .loader import assembly_from_spec
+
+
+def pin_stack_spec(n: int) -> dict:
+    """``n`` disks stacked up z, pinned in pairs: pin ``k`` passes through disks ``k`` and
+    ``k+1`` and rests on disk ``k-1``. The pins go round three places (120 degrees apart),
+    so each disk is drilled only where its two pins pass.
+
+    Expected kernel (tests): disk_k -> disk_k+1, disk_k -> pin_k+1, pin_k -> disk_k+2.
+    """
+    if n < 2:
+        raise ValueError("a pin stack needs at least two disks")
+    radius, pin_d, hole_d, t = 5.0, 2.0, 2.02, 1.0
+
+    def place(k):  # pin k's position, k = 1 .. n-1
+        a = math.radians(120.0 * (k % 3))
+        return [round(radius * math.cos(a), 9), round(radius * math.sin(a), 9)]
+
+    parts = []
+    for k in range(1, n + 1):
+        holes = [{"diameter": hole_d, "at": place(j)} for j in (k - 1, k) if 1 <= j <= n - 1]
+        parts.append({"name": f"disk_{k}", "category": "disk",
+                      "shape": {"stepped_cylinder": [[16.0, t]], "holes": holes},
+                      "pose": {"translate": [0, 0, (k - 1) * t]}})
+    for k in range(1, n):
+        x, y = place(k)
+        parts.append({"name": f"pin_{k}", "category": "pin",
+                      "shape": {"stepped_cylinder": [[pin_d, 2 * t]]},
+                      "pose": {"translate": [x, y, (k - 1) * t]}})
+    return {"assembly": f"pin_stack_{n}", "units": "mm", "parts": parts}
+
+
+def pin_stack(n: int) -> Assembly:
+    return assembly_from_spec(pin_stack_spec(n), f"pin_stack_{n}")

@@ -1,0 +1,157 @@
+"""Directional blocking, exact, with a broad phase that keeps the cost near linear.
+
+``A`` *is blocked by* ``B`` along ``d`` when translating A along d (any distance) makes it
+cut into B. Pairs are decided cheapest-first, each step exact:
+
+1. a swept-bounding-box broad phase drops pairs that cannot meet;
+2. the parts' silhouettes along ``d`` (manifold3d projections) decide the pairs that do
+   not interleave along ``d``: disjoint silhouettes never collide, and a part lying
+   wholly ahead of A with an overlapping silhouette always does;
+3. the remaining interleaved pairs (a pin in a hole moved sideways) go to the modeler's
+   exact translational test.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import manifold3d as mf
+import numpy as np
+
+from ..constants import tol
+from ..modeler.geometry import unit
+from ..transforms import rotation_between
+
+# silhouettes sharing less than this area (mm^2) merely touch
+SILHOUETTE_AREA = 1e-4
+
+
+class BlockingOracle:
+    """Answers "is A blocked by B along d" for one assembly, caching every answer."""
+
+    def __init__(self, assembly, modeler):
+        self.assembly = assembly
+        self.modeler = modeler
+        self.names = assembly.names
+        self.index = {n: i for i, n in enumerate(self.names)}
+        self.exact_tests = 0
+        self._cache: dict[tuple[int, int, tuple], bool] = {}
+
+    # --- per-direction data -----------------------------------------------------------
+    @lru_cache(maxsize=None)
+    def _frame(self, d: tuple) -> tuple:
+        """Rotation taking ``d`` to +z, each part's extent along d, and its 2D box."""
+        r = rotation_between(d, (0.0, 0.0, 1.0))
+        ext, box = [], []
+        for n in self.names:
+            v = self.assembly.parts[n].design_vertices @ r.T
+            ext.append((v[:, 2].min(), v[:, 2].max()))
+            box.append((v[:, 0].min(), v[:, 1].min(), v[:, 0].max(), v[:, 1].max()))
+        return r, np.array(ext), np.array(box)
+
+    @lru_cache(maxsize=None)
+    def silhouette(self, name: str, d: tuple) -> mf.CrossSection:
+        """The part's projection along ``d`` (in the plane normal to d)."""
+        r, _, _ = self._frame(d)
+        m = np.eye(4)[:3]
+        m[:, :3] = r
+        solid = self.assembly.parts[name].solid.transform([list(map(float, row)) for row in m])
+        return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive)
+
+    def candidates(self, a: str, d: tuple) -> list[str]:
+        """Parts whose boxes meet A's box swept along d, nearest first (broad phase)."""
+        _, ext, box = self._frame(d)
+        i = self.index[a]
+        eps = tol.contact
+        lo = box[i]
+        hit = ((box[:, 0] < lo[2] - eps) & (box[:, 2] > lo[0] + eps)
+               & (box[:, 1] < lo[3] - eps) & (box[:, 3] > lo[1] + eps)
+               & (ext[:, 1] > ext[i, 0] + eps))
+        hit[i] = False
+        idx = np.flatnonzero(hit)
+        idx = idx[np.lexsort((idx, ext[idx, 0]))]
+        return [self.names[j] for j in idx]
+
+    # --- the predicate ----------------------------------------------------------------
+    def blocked(self, a: str, b: str, d) -> bool:
+        """Whether A moving along ``d`` collides with B."""
+        d = _key(d)
+        key = (self.index[a], self.index[b], d)
+        if key not in self._cache:
+            # A blocked by B along d is B blocked by A along -d: one answer serves both
+            answer = self._decide(a, b, d)
+            self._cache[key] = answer
+            self._cache[(key[1], key[0], tuple(0.0 - x for x in d))] = answer
+        return self._cache[key]
+
+    def _decide(self, a: str, b: str, d: tuple) -> bool:
+        _, ext, box = self._frame(d)
+        i, j = self.index[a], self.index[b]
+        eps = tol.contact
+        if ext[j, 1] <= ext[i, 0] + eps:
+            return False                      # B lies wholly behind A
+        if (box[j, 0] >= box[i, 2] - eps or box[j, 2] <= box[i, 0] + eps
+                or box[j, 1] >= box[i, 3] - eps or box[j, 3] <= box[i, 1] + eps):
+            return False
+        common = (self.silhouette(a, d) ^ self.silhouette(b, d)).area()
+        if common <= SILHOUETTE_AREA:
+            return False                      # never on a common line along d
+        if ext[j, 0] >= ext[i, 1] - eps and self._overlap_width(a, b, d) > 2 * eps:
+            return True                       # B wholly ahead, on a common line
+        self.exact_tests += 1
+        return self.modeler.collides_along(a, b, d)
+
+    def _overlap_width(self, a, b, d) -> float:
+        """A lower bound on the width of the common silhouette (so that a sliver of
+        overlap under the contact tolerance is not called a collision)."""
+        common = self.silhouette(a, d) ^ self.silhouette(b, d)
+        shrunk = common.offset(-tol.contact, mf.JoinType.Miter)
+        return 3 * tol.contact if shrunk.area() > 0 else 0.0
+
+    def shadows(self, a: str, b: str, d) -> bool:
+        """Whether B's silhouette along d covers A's entirely."""
+        d = _key(d)
+        rest = self.silhouette(a, d) - self.silhouette(b, d)
+        return rest.area() <= SILHOUETTE_AREA
+
+    def extent(self, name: str, d) -> tuple[float, float]:
+        _, ext, _ = self._frame(_key(d))
+        lo, hi = ext[self.index[name]]
+        return float(lo), float(hi)
+
+    def blockers(self, a: str, d, within=None, first: bool = False) -> list[str]:
+        """Parts (of ``within``, default all) that block A along d; ``first`` stops at one."""
+        d = _key(d)
+        out = []
+        for b in self.candidates(a, d):
+            if within is not None and b not in within:
+                continue
+            if self.blocked(a, b, d):
+                out.append(b)
+                if first:
+                    break
+        return out
+
+    def direct_blockers(self, a: str, d) -> list[str]:
+        """Blockers of A along d, less those implied through a nearer one.
+
+        A farther part C is skipped when a blocker B already found covers A's silhouette
+        and C lies wholly beyond B: then B is blocked by C (if A could reach C at all),
+        so A -> B -> C keeps the order. Every edge returned is a true collision.
+        """
+        d = _key(d)
+        found: list[str] = []
+        covering: list[float] = []             # far ends of blockers that shadow A
+        for c in self.candidates(a, d):
+            lo_c, _ = self.extent(c, d)
+            if any(lo_c >= far - tol.contact for far in covering):
+                continue
+            if self.blocked(a, c, d):
+                found.append(c)
+                if self.shadows(a, c, d):
+                    covering.append(self.extent(c, d)[1])
+        return found
+
+
+def _key(d) -> tuple:
+    return tuple(float(x) for x in np.round(unit(d), 12))

@@ -1,0 +1,186 @@
+"""Relations deduced from geometry: contacts, blocking, precedence, kernel, orders."""
+
+import itertools
+import json
+import math
+
+import networkx as nx
+import numpy as np
+import pytest
+
+from archimedes.model import load_assembly
+from archimedes.model.generate import pin_stack
+from archimedes.modeler import ManifoldModeler
+from archimedes.relations import analyze, linear_extensions
+from archimedes.relations.exploded import exploded_offsets
+
+UP, DOWN = (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)
+
+
+def relations(name_or_asm):
+    asm = load_assembly(name_or_asm) if isinstance(name_or_asm, str) else name_or_asm
+    return asm, analyze(asm, ManifoldModeler(asm))
+
+
+@pytest.fixture(scope="module")
+def wheel():
+    return relations("pattern_wheel")
+
+
+def test_pattern_wheel_kernel_edge_by_edge(wheel):
+    """The minimal constraints, derived by hand from the drawing:
+    the top disk rests on the base disk; cogs and the arbor's collar rest on the top
+    disk; the wheel rests on the collar and covers the pins and cogs; the washer rests on
+    the wheel. The pins slide through both disks and constrain nothing below them."""
+    _, rel = wheel
+    expected = {("base_disk", "top_disk"), ("top_disk", "arbor"), ("arbor", "wheel"),
+                ("wheel", "washer")}
+    for i in range(1, 5):
+        expected |= {("top_disk", f"cog_{i}"), (f"cog_{i}", "wheel"), (f"pin_{i}", "wheel")}
+    assert set(rel.kernel.edges) == expected
+    assert rel.unidirectional and rel.feasible
+    assert all(d == UP for p, d in rel.removal_direction.items() if d is not None)
+
+
+def test_pattern_wheel_contact_graph(wheel):
+    _, rel = wheel
+    g = rel.contacts
+    fit = [c for c in g.edges["pin_1", "base_disk"]["contacts"] if c.kind == "cylindrical"]
+    assert fit and fit[0].axis == pytest.approx(UP) and fit[0].radius == pytest.approx(0.75, abs=0.01)
+    planar = [c for c in g.edges["top_disk", "base_disk"]["contacts"] if c.kind == "planar"]
+    assert planar and abs(planar[0].normal[2]) == pytest.approx(1.0)
+    assert not g.has_edge("pin_1", "pin_2")
+    assert nx.is_connected(g)
+
+
+def test_blocking_graphs_are_exact_collisions(wheel):
+    asm, rel = wheel
+    m = ManifoldModeler(asm)
+    for d, g in rel.blocking.items():
+        for a, b in g.edges:
+            assert m.collides_along(a, b, d), (a, b, d)
+    # a pin is free along its axis and blocked sideways
+    assert rel.removable("pin_1", {"pin_1", "base_disk", "top_disk"}, UP)
+    assert rel.removable("pin_1", {"pin_1", "base_disk", "top_disk"}, DOWN)
+    assert not rel.removable("pin_1", {"pin_1", "base_disk"}, (1.0, 0.0, 0.0))
+    assert rel.free_directions("pin_1", {"pin_1", "base_disk", "top_disk"}) == [UP, DOWN]
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 7, 12, 200])
+def test_generated_pin_stacks_give_the_expected_kernel(n):
+    asm = pin_stack(n)
+    _, rel = relations(asm)
+    expected = {(f"disk_{k}", f"disk_{k + 1}") for k in range(1, n)}
+    expected |= {(f"disk_{k}", f"pin_{k + 1}") for k in range(1, n - 1)}
+    expected |= {(f"pin_{k}", f"disk_{k + 2}") for k in range(1, n - 1)}
+    assert set(rel.kernel.edges) == expected
+    assert rel.kernel.number_of_edges() == 3 * n - 5
+    if n == 200:
+        # the broad phase and the silhouette shortcuts leave few exact tests per part
+        assert rel.exact_tests < 12 * len(asm.parts)
+
+
+def test_gearbox_side_cover_direction_comes_from_the_geometry():
+    _, rel = relations("gearbox")
+    assert not rel.unidirectional
+    assert rel.removal_direction["side_cover"] == (1.0, 0.0, 0.0)
+    assert rel.removal_direction["input_shaft"] == (-1.0, 0.0, 0.0)   # out of the back
+    assert rel.removal_direction["input_gear"] == (1.0, 0.0, 0.0)
+    assert rel.removal_direction["housing"] is None                  # the base
+    assert ("input_gear", "side_cover") in rel.kernel.edges
+
+
+def test_interlocked_links_are_reported_with_their_names():
+    _, rel = relations("chain_links")
+    (group,) = rel.groups
+    assert group.kind == "interlocked" and set(group.parts) == {"link_1", "link_2"}
+    assert "link_1" in group.describe() and "non-translational" in group.describe()
+
+
+def test_two_handed_case_needs_a_subassembly_split():
+    _, rel = relations("two_handed")
+    (group,) = rel.groups
+    assert group.kind == "subassembly"
+    halves = {frozenset(group.split[0]), frozenset(group.split[1])}
+    assert halves == {frozenset({"channel_a", "pin_a"}), frozenset({"channel_b", "pin_b"})}
+    assert abs(group.direction[0]) == 1.0
+    # and indeed no single part can leave the full assembly in any candidate direction
+    every = set(rel.contacts.nodes)
+    assert not any(rel.removable(p, every, d) for p in every for d in rel.directions)
+
+
+def test_relations_on_a_glb_scene_come_from_the_meshes():
+    asm = load_assembly("plug_socket")
+    raw = load_assembly(asm.source.replace("assembly.yaml", "plug_socket.glb"))
+    _, rel = relations(raw)
+    assert rel.removal_direction["plug"] == UP
+    assert rel.free_distance("plug", UP) == math.inf
+    assert rel.free_distance("plug", (1.0, 0.0, 0.0)) == pytest.approx(0.02, abs=1e-5)
+    assert rel.free_distance("plug", DOWN) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_candidate_orders_are_lazy_deterministic_and_feasible(wheel):
+    _, rel = wheel
+    gen = linear_extensions(rel.precedence, list(reversed(rel.removal_order)))
+    first = list(itertools.islice(gen, 50))
+    again = list(itertools.islice(linear_extensions(rel.precedence, list(reversed(rel.removal_order))), 50))
+    assert first == again and len({tuple(o) for o in first}) == 50
+    for order in first:
+        pos = {p: i for i, p in enumerate(order)}
+        assert all(pos[u] < pos[v] for u, v in rel.precedence.edges)
+
+
+def test_linear_extensions_of_a_small_order_are_all_of_them():
+    g = nx.DiGraph([("a", "c"), ("b", "c"), ("c", "d")])
+    g.add_node("e")
+    orders = list(linear_extensions(g))
+    brute = [p for p in itertools.permutations("abcde")
+             if all(p.index(u) < p.index(v) for u, v in g.edges)]
+    assert sorted(map(tuple, orders)) == sorted(brute) and len(orders) == len(brute)
+    assert orders[0] == ["a", "b", "c", "d", "e"]
+
+
+def test_linear_extensions_never_materialise_all_orders():
+    g = nx.DiGraph()
+    g.add_nodes_from(range(60))                  # 60! orders: only a lazy generator copes
+    gen = linear_extensions(g)
+    assert next(gen) == list(range(60))
+    assert next(gen) == list(range(58)) + [59, 58]
+
+
+def test_exploded_view_levels_follow_the_kernel(wheel):
+    asm, rel = wheel
+    off = exploded_offsets(asm, rel)
+    z = {p: off[p][2] for p in asm.names}
+    assert z["base_disk"] == z["top_disk"] == 0.0          # the welded pair is one unit
+    for u, v in rel.kernel.edges:
+        if {u, v} != {"base_disk", "top_disk"}:
+            assert z[u] < z[v], (u, v)
+    # nothing in the drawing intersects anything else
+    boxes = {p: asm.parts[p].bounds + off[p] for p in asm.names}
+    for a, b in itertools.combinations(asm.names, 2):
+        if {a, b} <= {"base_disk", "top_disk"}:
+            continue
+        (la, ha), (lb, hb) = boxes[a], boxes[b]
+        assert not (np.all(la < hb - 1e-6) and np.all(lb < ha - 1e-6)), (a, b)
+
+
+def test_analyze_and_explode_commands(run_cli, tmp_path):
+    out = tmp_path / "relations.json"
+    code, text, err = run_cli("analyze", "pattern_wheel", "--out", out)
+    assert code == 0, err
+    assert "kernel 16 edges" in text and "base_disk before top_disk" in text
+    data = json.loads(out.read_text())
+    assert data["schema"] == "archimedes.relations/1" and len(data["kernel"]) == 16
+    for ext in ("png", "glb", "html"):
+        code, _, err = run_cli("explode", "pattern_wheel", "--out", tmp_path / f"x.{ext}")
+        assert code == 0, err
+    code, _, err = run_cli("explode", "chain_links", "--out", tmp_path / "links.png")
+    assert code == 2 and "interlocked" in err and "link_1" in err
+    assert not (tmp_path / "links.png").exists()
+
+
+def test_relations_json_is_deterministic(run_cli, tmp_path):
+    for name in ("a.json", "b.json"):
+        run_cli("analyze", "gearbox", "--out", tmp_path / name)
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
