@@ -116,6 +116,62 @@ def cmd_explode(args) -> int:
     return 0
 
 
+def _rules_setup(args):
+    """(extra rule dirs, disabled rules, params) from --config and --rules."""
+    from .expert import load_params
+    from .expert.config import load_config
+
+    config = load_config(args.config)
+    dirs = list(config["rules"]) + list(args.rules or [])
+    return dirs, config["disabled_rules"], load_params(config)
+
+
+def cmd_rules(args) -> int:
+    from .expert.docs import rules_page
+    from .expert.engine import all_rules, build_engine
+    from .fileio import atomic_write
+
+    dirs, disabled, params = _rules_setup(args)
+    build_engine(params, dirs, disabled)          # loads and checks every file
+    if args.doc:
+        atomic_write(args.doc, rules_page(dirs))
+        print(f"wrote {args.doc}")
+        return 0
+    for module, name, rule in all_rules(dirs):
+        state = "disabled" if name in disabled else f"salience {rule.salience}"
+        from .expert.engine import summary
+
+        print(f"{module:<20} {name:<36} {state:<12} {summary(rule._wrapped)}")
+    return 0
+
+
+def cmd_evaluate(args) -> int:
+    from .expert import Evaluator
+    from .modeler import ManifoldModeler
+    from .relations import analyze
+
+    asm = _assembly(args.assembly)
+    dirs, disabled, params = _rules_setup(args)
+    modeler = ManifoldModeler(asm)
+    rel = analyze(asm, modeler)
+    sequence = [x.strip() for x in args.order.split(",") if x.strip()]
+    ev = Evaluator(asm, rel, modeler, params, dirs, disabled).evaluate(sequence, args.orientation)
+    if args.explain:
+        print("\n".join(ev.explain()))
+    else:
+        for s in ev.steps:
+            op = s.operator
+            what = f"{op['kind']} {', '.join(op['parts'])}" if op else "-"
+            print(f"  {s.step:>3} {s.item:<20} {what}")
+            for inf in s.infeasible:
+                print(f"      INFEASIBLE ({inf['kind']}): {inf['reason']}")
+            for r in s.reorders:
+                print(f"      suggests {r['kind']} {r['target']}".rstrip())
+    verdict = "feasible" if ev.feasible else f"infeasible at step {ev.failure.step} ({ev.failure.item})"
+    print(f"{asm.name}: {len(sequence)} items, orientation {args.orientation}: {verdict}")
+    return 0 if ev.feasible else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
@@ -141,6 +197,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output file; its extension picks the format")
     p.set_defaults(func=cmd_explode)
+
+    def rule_options(p):
+        p.add_argument("--rules", action="append", metavar="DIR",
+                       help="a directory of extra rule files (repeatable)")
+        p.add_argument("--config", metavar="FILE",
+                       help="rules config: disabled_rules, rules dirs, parameter overrides "
+                            "(default knowledge_base/rules.yaml)")
+
+    p = sub.add_parser("rules", help="list the rules, or write the rules page (--doc)")
+    rule_options(p)
+    p.add_argument("--doc", metavar="FILE", help="write the rules page as Markdown")
+    p.set_defaults(func=cmd_rules)
+
+    p = sub.add_parser("evaluate", help="run the rules over one candidate sequence")
+    p.add_argument("assembly", help=asm_help)
+    p.add_argument("--order", required=True,
+                   help="comma-separated items: part names and weld:<name>")
+    p.add_argument("--orientation", default="+z", help="design axis pointing up: +z (upright), -z, ...")
+    p.add_argument("--explain", action="store_true", help="print why each rule fired")
+    rule_options(p)
+    p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

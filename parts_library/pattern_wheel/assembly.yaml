@@ -85,7 +85,7 @@ parts:
     category: cog
     material: brass
     shape:
-      stepped_cylinder: [[24.0, 1.0]]
+      stepped_cylinder: [[28.0, 1.0]]
       holes:
         - {diameter: 4.02}
         - {diameter: 2.0, polar: {count: 6, radius: 7.0, start_deg: 30}}

@@ -1,0 +1,237 @@
+"""The typed facts of the knowledge base.
+
+Geometry is computed in numpy and manifold3d and only its *relations* are declared here,
+as small hashable values (names, tuples, numbers), never arrays. Most facts carry the
+``step`` of the candidate sequence they describe; directions are unit vectors in the
+design frame, rounded to 1e-9.
+
+Rule files import these with ``from archimedes.knowledge_base.facts import *``.
+"""
+
+from archimedes.experta_compat import Fact, Field
+
+__all__ = [
+    "Part", "Dimensions", "Contact", "Fit", "BlockedAlong", "Entry", "AlignedHoles",
+    "WeldSeam", "WeldVisibility", "Welded", "OnTable", "Supported", "Column",
+    "BelowSupport", "State", "Orientation", "Fixture", "Operator", "Infeasible", "Reorder",
+    "Placed", "Param", "Chosen",
+]
+
+
+class Chosen(Fact):
+    """An operator has been chosen for ``step`` (it may later be grouped into a multi-
+    operator, so rules test this rather than the Operator fact)."""
+
+    step = Field(int, mandatory=True)
+
+
+class Param(Fact):
+    """A domain parameter from ``knowledge_base/*.yaml``: ``section.key = value``."""
+
+    section = Field(str, mandatory=True)
+    key = Field(str, mandatory=True)
+    value = Field(object, mandatory=True)
+
+
+class Part(Fact):
+    """A part of the assembly: its category, material and shape signature (identical
+    parts share a signature)."""
+
+    name = Field(str, mandatory=True)
+    category = Field(str, mandatory=True)
+    material = Field(str, default="")
+    signature = Field(str, default="")
+
+
+class Dimensions(Fact):
+    """A part's height along the current up direction, its diameter across it (mm) and
+    its mass (g)."""
+
+    part = Field(str, mandatory=True)
+    height = Field(float, mandatory=True)
+    diameter = Field(float, mandatory=True)
+    mass = Field(float, default=0.0)
+
+
+class Contact(Fact):
+    """Two parts touch in the assembled pose: ``kind`` is planar or cylindrical."""
+
+    a = Field(str, mandatory=True)
+    b = Field(str, mandatory=True)
+    kind = Field(str, mandatory=True)
+
+
+class Fit(Fact):
+    """At ``step`` the new part has cylindrical fits with the placed parts ``others``;
+    ``role`` is peg (the new part goes into their holes) or hole (it goes onto their
+    pegs); ``vertical`` says the fits' axes are along the current up direction."""
+
+    step = Field(int, mandatory=True)
+    part = Field(str, mandatory=True)
+    others = Field(tuple, mandatory=True)
+    role = Field(str, mandatory=True)
+    vertical = Field(bool, default=False)
+
+
+class BlockedAlong(Fact):
+    """At ``step`` the new part, moved along ``direction``, would hit placed part ``by``."""
+
+    step = Field(int, mandatory=True)
+    part = Field(str, mandatory=True)
+    by = Field(str, mandatory=True)
+    direction = Field(tuple, mandatory=True)
+
+
+class Entry(Fact):
+    """At ``step`` the new part can come into place along ``direction`` (its approach);
+    ``from_above`` says the approach points down in the world (a SCARA can do it)."""
+
+    step = Field(int, mandatory=True)
+    part = Field(str, mandatory=True)
+    direction = Field(tuple, mandatory=True)
+    from_above = Field(bool, mandatory=True)
+
+
+class AlignedHoles(Fact):
+    """Parts ``parts`` (two disks to be welded) have holes that must stay aligned; the
+    ``pins`` pass through the holes of both."""
+
+    parts = Field(tuple, mandatory=True)
+    pins = Field(tuple, mandatory=True)
+    weld = Field(str, default="")
+
+
+class WeldSeam(Fact):
+    """A weld specification: the parts it joins and its spot points."""
+
+    weld = Field(str, mandatory=True)
+    parts = Field(tuple, mandatory=True)
+    points = Field(tuple, mandatory=True)
+
+
+class WeldVisibility(Fact):
+    """At ``step`` the weld's spots can (or cannot) be seen by the laser from inside its
+    approach cone; ``blockers`` are the parts and fixtures in the way."""
+
+    step = Field(int, mandatory=True)
+    weld = Field(str, mandatory=True)
+    visible = Field(bool, mandatory=True)
+    blockers = Field(tuple, default=())
+
+
+class Welded(Fact):
+    """The weld has been made (its parts are now rigidly joined)."""
+
+    weld = Field(str, mandatory=True)
+
+
+class OnTable(Fact):
+    """The part rests on the table (the support surface) in the current orientation."""
+
+    part = Field(str, mandatory=True)
+
+
+class Supported(Fact):
+    """At ``step`` the new part rests on ``on`` (placed parts, or the table) and is or is
+    not held sideways (``held``: in a vertical fit, or blocked in every horizontal
+    direction)."""
+
+    step = Field(int, mandatory=True)
+    part = Field(str, mandatory=True)
+    on = Field(tuple, mandatory=True)
+    held = Field(bool, mandatory=True)
+
+
+class Column(Fact):
+    """At ``step`` the parts ``parts`` (the new part on top) stand as one free column: not
+    held sideways. ``height`` and ``diameter`` (of its footprint) in mm; ``margin`` the
+    distance of the centre of mass's projection inside the support polygon (mm) and
+    ``tip_angle_deg`` the tilt that would topple it."""
+
+    step = Field(int, mandatory=True)
+    top = Field(str, mandatory=True)
+    parts = Field(tuple, mandatory=True)
+    height = Field(float, mandatory=True)
+    diameter = Field(float, mandatory=True)
+    margin = Field(float, mandatory=True)
+    tip_angle_deg = Field(float, mandatory=True)
+
+
+class BelowSupport(Fact):
+    """At ``step`` the new part would reach ``depth`` mm below the support surface."""
+
+    step = Field(int, mandatory=True)
+    part = Field(str, mandatory=True)
+    depth = Field(float, mandatory=True)
+
+
+class State(Fact):
+    """The partial assembly at ``step``: what is placed, the item being added (a part,
+    or ``weld:<name>``), its kind (part or weld) and the orientation."""
+
+    step = Field(int, mandatory=True)
+    placed = Field(tuple, mandatory=True)
+    new = Field(str, mandatory=True)
+    kind = Field(str, mandatory=True)
+    orientation = Field(str, mandatory=True)
+    loose = Field(tuple, default=())
+
+
+class Orientation(Fact):
+    """The assembly's orientation: ``upright`` (design +z up) or ``inverted``."""
+
+    value = Field(str, mandatory=True)
+
+
+class Fixture(Fact):
+    """A fixture in the cell, and the parts it supports."""
+
+    name = Field(str, mandatory=True)
+    kind = Field(str, mandatory=True)
+    supports = Field(tuple, default=())
+
+
+class Placed(Fact):
+    """A part, or a made weld, went into the partial assembly at ``step``."""
+
+    item = Field(str, mandatory=True)
+    step = Field(int, mandatory=True)
+
+
+class Operator(Fact):
+    """The operation chosen for a step (or a run of steps, for a multi- operator).
+
+    ``kind``: place, insert, multi-insert, onsert, multi-onsert or weld; ``parts`` the
+    moving parts, ``base`` the parts they join, ``direction`` the approach (design
+    frame), ``weld`` and ``surfaces`` for a weld."""
+
+    first_step = Field(int, mandatory=True)
+    last_step = Field(int, mandatory=True)
+    kind = Field(str, mandatory=True)
+    parts = Field(tuple, mandatory=True)
+    base = Field(tuple, default=())
+    direction = Field(tuple, default=())
+    signature = Field(str, default="")
+    weld = Field(str, default="")
+    surfaces = Field(tuple, default=())
+
+
+class Infeasible(Fact):
+    """The step cannot be done as the sequence stands: ``kind`` names the concern
+    (toppling, unsupported, shift, weld_before_pins, weld_access, support_surface,
+    no_entry, ...), ``part`` the item at fault, ``reason`` says why in plain words."""
+
+    step = Field(int, mandatory=True)
+    kind = Field(str, mandatory=True)
+    part = Field(str, mandatory=True)
+    reason = Field(str, mandatory=True)
+
+
+class Reorder(Fact):
+    """A way to derive a new candidate from an infeasible one: ``invert`` the sequence,
+    or move ``target`` as ``earliest`` or ``latest`` as the precedence allows."""
+
+    step = Field(int, mandatory=True)
+    kind = Field(str, mandatory=True)
+    target = Field(str, default="")
+    cause = Field(str, default="")

@@ -1,0 +1,268 @@
+"""The expert system: each rule fires where it should and not elsewhere; rule files are
+data that engineers add, disable and break; explanations name rules and facts."""
+
+import textwrap
+
+import pytest
+
+from archimedes.expert import Evaluator, load_params
+from archimedes.expert.docs import rules_page
+from archimedes.expert.engine import bundled_rules_dir
+from archimedes.expert.sequences import apply_reorder, invert, item_order, move_earliest, move_latest
+from archimedes.model import load_assembly
+from archimedes.modeler import ManifoldModeler
+from archimedes.relations import analyze
+
+PINS = ["pin_1", "pin_2", "pin_3", "pin_4"]
+COGS = ["cog_1", "cog_2", "cog_3", "cog_4"]
+GOOD = ["base_disk", "top_disk", *PINS, "arbor", "weld:disk_weld", *COGS, "wheel", "washer"]
+WELD_LAST = ["base_disk", "top_disk", *PINS, "arbor", *COGS, "wheel", "washer", "weld:disk_weld"]
+NO_TABLE = ["support_surface_below_base"]   # as if a nest fixture took the table's place
+
+
+@pytest.fixture(scope="module")
+def wheel():
+    asm = load_assembly("pattern_wheel")
+    m = ManifoldModeler(asm)
+    return asm, analyze(asm, m), m
+
+
+def evaluator(ctx, **kw):
+    asm, rel, m = ctx
+    return Evaluator(asm, rel, m, **kw)
+
+
+def kinds(evaluation):
+    return [i["kind"] for s in evaluation.steps for i in s.infeasible]
+
+
+def fired(evaluation, rule):
+    return any(f.rule == rule and f.effects for s in evaluation.steps for f in s.firings)
+
+
+# --- the pattern wheel's four infeasibilities, each on a naive order -------------------
+
+def test_support_surface_on_the_naive_upright_order(wheel):
+    ev = evaluator(wheel).evaluate(GOOD)
+    assert not ev.feasible and ev.failure.item == "pin_1"
+    assert kinds(ev) == ["support_surface"]
+    assert ev.failure.reorders == [{"step": 2, "kind": "invert", "target": "", "cause": "pin_1 through the table"}]
+
+
+def test_toppling_when_a_pin_stands_alone(wheel):
+    ev = evaluator(wheel).evaluate(["pin_1", "base_disk"])
+    assert kinds(ev) == ["toppling"] and ev.failure.step == 0
+    assert "height/diameter 2.93" in ev.failure.infeasible[0]["reason"] or \
+        "height/diameter 2.94" in ev.failure.infeasible[0]["reason"]
+    assert {"kind": "latest", "target": "pin_1"}.items() <= ev.failure.reorders[0].items()
+
+
+def test_weld_alignment_shift_and_weld_before_pins(wheel):
+    ev = evaluator(wheel).evaluate(["base_disk", "top_disk", "cog_1"])
+    assert kinds(ev) == ["shift"]
+    assert {r["target"] for r in ev.failure.reorders} == {*PINS, "arbor"}
+    ev = evaluator(wheel).evaluate(["base_disk", "top_disk", "weld:disk_weld"])
+    assert kinds(ev) == ["weld_before_pins"]
+
+
+def test_weld_access_when_the_wheel_covers_the_spots(wheel):
+    ev = evaluator(wheel, disabled=NO_TABLE).evaluate(WELD_LAST)
+    assert kinds(ev) == ["weld_access"] and ev.failure.item == "weld:disk_weld"
+    assert "wheel" in ev.failure.infeasible[0]["reason"]
+    assert ev.failure.reorders[0]["kind"] == "earliest"
+
+
+def test_the_good_order_gives_the_papers_operators(wheel):
+    ev = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
+    assert ev.feasible
+    ops = [(o["kind"], o["parts"]) for o in ev.operators]
+    assert ops == [("place", ("base_disk",)), ("place", ("top_disk",)),
+                   ("multi-insert", tuple(PINS)), ("insert", ("arbor",)),
+                   ("weld", ("base_disk", "top_disk")), ("multi-onsert", tuple(COGS)),
+                   ("onsert", ("wheel",)), ("onsert", ("washer",))]
+    assert ev.operators[2]["base"] == ("base_disk", "top_disk")
+    assert ev.operators[2]["direction"] == (0.0, 0.0, -1.0)     # approach along -z, design frame
+    assert ev.operators[4]["surfaces"][0] == (7.7782, 7.7782, 1.2)
+
+
+# --- each rule fires, and does not fire ------------------------------------------------
+
+def test_toppling_ratio_fires_and_not(wheel):
+    assert fired(evaluator(wheel).evaluate(["pin_1"]), "toppling_ratio")
+    assert not fired(evaluator(wheel).evaluate(["base_disk"]), "toppling_ratio")
+
+
+def test_toppling_by_centre_of_mass_is_selectable(wheel):
+    strict = load_params({"toppling": {"method": "com", "min_tip_angle_deg": 25.0}})
+    lenient = load_params({"toppling": {"method": "com", "min_tip_angle_deg": 10.0}})
+    ev = evaluator(wheel, params=strict).evaluate(["pin_1"])       # tips at 18.8 degrees
+    assert fired(ev, "toppling_center_of_mass") and not fired(ev, "toppling_ratio")
+    assert not fired(evaluator(wheel, params=lenient).evaluate(["pin_1"]), "toppling_center_of_mass")
+    assert not fired(evaluator(wheel, params=strict).evaluate(["base_disk"]), "toppling_center_of_mass")
+
+
+def test_a_tall_free_column_topples_but_a_guided_one_stands():
+    asm = load_assembly("tall_stack")
+    m = ManifoldModeler(asm)
+    ev = Evaluator(asm, analyze(asm, m), m)
+    free = ev.evaluate(["base", "spacer_1", "spacer_2", "spacer_3"])
+    assert kinds(free) == ["toppling"] and free.failure.item == "spacer_2"
+    guided = ev.evaluate(["base", "rod", "spacer_1", "spacer_2", "spacer_3", "spacer_4",
+                          "spacer_5", "spacer_6", "cap"])
+    assert guided.feasible
+
+
+def test_unsupported_fires_and_not(wheel):
+    ev = evaluator(wheel, disabled=["toppling_ratio"]).evaluate(["pin_1", "base_disk"])
+    assert kinds(ev) == ["unsupported"] and ev.failure.item == "base_disk"
+    assert not fired(evaluator(wheel).evaluate(["base_disk", "top_disk"]), "toppling_unsupported")
+
+
+def test_weld_rules_do_not_fire_on_the_right_order(wheel):
+    ev = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
+    for rule in ("weld_alignment_shift", "weld_alignment_pins_before_weld", "weld_access_blocked"):
+        assert not fired(ev, rule)
+
+
+def test_weld_access_depends_on_orientation(wheel):
+    # upside down, the welder (held from above) cannot reach a weld that faces +z
+    ev = evaluator(wheel, disabled=NO_TABLE + ["weld_alignment_pins_before_weld"]).evaluate(
+        ["top_disk", "base_disk", "weld:disk_weld"], orientation="-z")
+    assert kinds(ev) == ["weld_access"]
+
+
+def test_support_surface_fires_and_not(wheel):
+    ev = evaluator(wheel).evaluate(["base_disk", "top_disk"])
+    assert ev.feasible and not fired(ev, "support_surface_below_base")
+
+
+def test_no_entry_fires_and_not():
+    asm = load_assembly("gearbox")
+    m = ManifoldModeler(asm)
+    ev = Evaluator(asm, analyze(asm, m), m)
+    bad = ev.evaluate(["housing", "input_shaft"])             # it goes in sideways, from the back
+    assert kinds(bad) == ["no_entry"]
+    assert bad.failure.reorders[0]["kind"] == "invert"
+    assert not fired(ev.evaluate(["housing"]), "operators_no_entry")
+
+
+def test_evaluation_is_deterministic(wheel):
+    a = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD).explain()
+    b = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD).explain()
+    assert a == b
+
+
+def test_explanations_name_the_rule_and_its_facts(wheel):
+    text = "\n".join(evaluator(wheel).evaluate(GOOD).explain())
+    assert "support_surface_below_base: A part cannot be placed through the support surface" in text
+    assert "because BelowSupport(step=2, part='pin_1', depth=0.8)" in text
+
+
+def test_facts_grow_with_relations_not_pairs(wheel):
+    asm, rel, m = wheel
+    ev = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
+    n = len(asm.parts)
+    assert ev.facts_declared < 12 * (len(GOOD) + rel.contacts.number_of_edges()) < n * n * len(GOOD)
+
+
+# --- reordering ------------------------------------------------------------------------
+
+def test_reorderings_respect_the_precedence(wheel):
+    asm, rel, _ = wheel
+    order = item_order(asm, rel)
+    seq = ["base_disk", "top_disk", "cog_1", *PINS]
+    moved = move_earliest(seq, "pin_1", order)
+    assert moved.index("pin_1") == 0                 # nothing is required before a pin
+    late = move_latest(GOOD, "pin_1", order)
+    assert late.index("pin_1") < late.index("wheel") and late.index("pin_1") > late.index("cog_4")
+    inv = invert(GOOD, order)
+    assert inv[0] == "washer" and inv.index("weld:disk_weld") > inv.index("base_disk")
+    new, orient = apply_reorder(GOOD, {"kind": "invert", "target": ""}, order, "+z")
+    assert orient == "-z" and new == inv
+
+
+# --- rules are files -------------------------------------------------------------------
+
+LOOSE_PIN_RULE = '''
+from archimedes.expert import RuleSet
+from archimedes.experta_compat import MATCH, TEST, Rule
+from archimedes.knowledge_base.facts import Infeasible, Part, State
+
+
+class LoosePins(RuleSet):
+    @Rule(State(step=MATCH.s, kind="part", new=MATCH.p, loose=MATCH.loose),
+          Part(name=MATCH.p, category="pin"),
+          TEST(lambda loose: len(loose) >= 2), salience=20)
+    def loose_pins_limit(self, s, p, loose):
+        """No more than two loose pins may stand in unwelded disks."""
+        self.record(Infeasible(step=s, kind="loose_pins", part=p,
+                               reason=f"{len(loose)} pins are already loose"))
+'''
+
+
+def test_a_rule_added_and_one_disabled_through_files_alone(tmp_path, run_cli):
+    rules = tmp_path / "my_rules"
+    rules.mkdir()
+    (rules / "loose_pins.py").write_text(LOOSE_PIN_RULE)
+    config = tmp_path / "config.yaml"
+    config.write_text("disabled_rules: [support_surface_below_base]\n")
+    order = ",".join(GOOD)
+    code, out, _ = run_cli("evaluate", "pattern_wheel", "--order", order)
+    assert code == 1 and "support_surface" in out                    # as shipped
+    code, out, _ = run_cli("evaluate", "pattern_wheel", "--order", order, "--config", config)
+    assert code == 0 and "feasible" in out and "multi-insert pin_1" in out
+    code, out, _ = run_cli("evaluate", "pattern_wheel", "--order", order, "--config", config,
+                           "--rules", rules)
+    assert code == 1 and "INFEASIBLE (loose_pins): 2 pins are already loose" in out
+    assert "infeasible at step 4 (pin_3)" in out
+    code, out, _ = run_cli("rules", "--rules", rules, "--config", config)
+    assert "loose_pins_limit" in out and "support_surface_below_base" in out and "disabled" in out
+
+
+def test_a_broken_rule_file_names_the_file_and_line(tmp_path, run_cli):
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "oops.py").write_text("from archimedes.expert import RuleSet\n\nclass X(RuleSet)\n    pass\n")
+    code, _, err = run_cli("rules", "--rules", bad)
+    assert code == 2 and "oops.py:3" in err and "syntax error" in err and "Traceback" not in err
+    (bad / "oops.py").write_text("import math\nx = math.nope\n")
+    code, _, err = run_cli("rules", "--rules", bad)
+    assert code == 2 and "oops.py:2" in err and "AttributeError" in err
+
+
+def test_a_rule_name_used_twice_is_refused(tmp_path, run_cli):
+    d = tmp_path / "dup"
+    d.mkdir()
+    (d / "again.py").write_text(textwrap.dedent('''
+        from archimedes.expert import RuleSet
+        from archimedes.experta_compat import Rule
+        from archimedes.knowledge_base.facts import State
+
+        class Again(RuleSet):
+            @Rule(State())
+            def toppling_ratio(self):
+                """Would hide the bundled rule."""
+    '''))
+    code, _, err = run_cli("rules", "--rules", d)
+    assert code == 2 and "rule 'toppling_ratio' is defined twice" in err
+
+
+def test_disabling_an_unknown_rule_suggests_the_name(tmp_path, run_cli):
+    config = tmp_path / "c.yaml"
+    config.write_text("disabled_rules: [toppling_ration]\n")
+    code, _, err = run_cli("rules", "--config", config)
+    assert code == 2 and "did you mean 'toppling_ratio'" in err
+
+
+def test_every_rule_has_a_docstring_and_a_module_prefix():
+    from archimedes.expert.engine import all_rules
+
+    for module, name, rule in all_rules():
+        assert rule._wrapped.__doc__ and rule._wrapped.__doc__.strip(), name
+        prefix = module[:-3].split("_")[0]
+        assert name.startswith(prefix), (module, name)
+
+
+def test_the_rules_page_is_current():
+    page = (bundled_rules_dir() / "RULES.md").read_text()
+    assert page == rules_page(), "regenerate with: archimedes rules --doc rules/RULES.md"
