@@ -9,7 +9,7 @@ from ..errors import InputError
 from ..model.yamlio import Where, check_keys, read_yaml
 from ..resources import data_dir
 
-KEYS = {"disabled_rules", "rules", "toppling", "welder", "tools", "durations"}
+KEYS = {"disabled_rules", "rules", "toppling", "welder", "tools", "durations", "planner"}
 
 
 def load_config(path: str | Path | None = None) -> dict:

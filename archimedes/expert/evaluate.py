@@ -25,14 +25,14 @@ from ..relations.analysis import Relations, direction_name
 from ..resources import knowledge
 from ..knowledge_base.facts import (AlignedHoles, BelowSupport, BlockedAlong, Column, Contact,
                                     Dimensions, Entry, Fit, Infeasible, Operator, Orientation,
-                                    Param, Part, Placed, Reorder, State, Supported, Welded,
+                                    Param, Part, Placed, Reorder, State, Supported, Welded, Fixture,
                                     WeldSeam, WeldVisibility)
 from .engine import Firing, build_engine
 
 ORIENTATIONS = {"+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0),
                 "-x": (-1.0, 0.0, 0.0), "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0)}
 ORIENTATION_NAMES = {"+z": "upright", "-z": "inverted"}
-PARAM_FILES = ("toppling", "welder", "tools", "durations")
+PARAM_FILES = ("toppling", "welder", "tools", "durations", "planner")
 
 
 def load_params(config: dict | None = None) -> dict:
@@ -108,8 +108,10 @@ class Evaluator:
     """Runs the rules over candidate sequences of one assembly."""
 
     def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict | None = None,
-                 rule_dirs=(), disabled=()):
+                 rule_dirs=(), disabled=(), fixtures=()):
         self.asm, self.rel, self.modeler = assembly, relations, modeler
+        self.fixtures = tuple(fixtures)
+        self._engine = None
         self.params = params or load_params()
         self.rule_dirs, self.disabled = tuple(rule_dirs), tuple(disabled)
         self.welds = {w.name: w for w in assembly.welds}
@@ -136,8 +138,23 @@ class Evaluator:
             out[w.name] = ((a, b), tuple(pins))
         return out
 
+    def with_fixtures(self, fixtures) -> "Evaluator":
+        """The same evaluator with ``fixtures`` (from the planner) in the cell."""
+        other = Evaluator.__new__(Evaluator)
+        other.__dict__.update(self.__dict__)
+        other.fixtures = tuple(fixtures)
+        return other
+
+    def _pocket(self, part: str) -> float:
+        return max((f.pockets.get(part, 0.0) for f in self.fixtures), default=0.0)
+
+    def _cradled(self, part: str) -> bool:
+        return any(part in f.holds for f in self.fixtures)
+
     def _static_facts(self, orientation: str):
         yield Orientation(value=ORIENTATION_NAMES.get(orientation, orientation))
+        for f in self.fixtures:
+            yield Fixture(name=f.name, kind=f.kind, supports=tuple(sorted(set(f.pockets) | set(f.holds))))
         for section, values in sorted(self.params.items()):
             for key, value in sorted(values.items()):
                 if not isinstance(value, dict):
@@ -190,6 +207,31 @@ class Evaluator:
             s.operator = next((o for o in ops if o["first_step"] <= s.step <= o["last_step"]), s.operator)
         declared = max(engine.facts.keys(), default=-1) + 1 if hasattr(engine.facts, "keys") else 0
         return Evaluation(list(sequence), orientation, steps, ops, declared)
+
+    def check_step(self, prefix: list[str], item: str, orientation: str = "+z") -> StepResult:
+        """Judge adding ``item`` after ``prefix`` (taken as feasible), reusing one engine."""
+        up = np.array(ORIENTATIONS[orientation])
+        if self._engine is None:
+            self._engine = build_engine(self.params, self.rule_dirs, self.disabled)
+        engine = self._engine
+        engine.reset()
+        engine.firings = []
+        for f in self._static_facts(orientation):
+            engine.declare(f)
+        welded = set()
+        for i, x in enumerate(prefix):
+            engine.declare(Placed(item=x, step=i))
+            if x.startswith("weld:"):
+                welded.add(x[5:])
+                engine.declare(Welded(weld=x[5:]))
+        parts = [x for x in prefix if not x.startswith("weld:")]
+        table = min((float((self.asm.parts[x].design_vertices @ up).min()) for x in parts), default=None)
+        step = len(prefix)
+        facts, _ = self._step_facts(step, item, list(prefix), welded, up, orientation, table)
+        for f in facts:
+            engine.declare(f)
+        engine.run()
+        return self._collect(engine, step, item, list(engine.firings))
 
     def _check(self, sequence, orientation):
         if orientation not in ORIENTATIONS:
@@ -275,15 +317,17 @@ class Evaluator:
             rests_on = rests_on + ("table",)
         held = bool(self._held(p, state, up))
         facts.append(Supported(step=step, part=p, on=rests_on, held=held))
-        if low < table - tol.contact:
+        if low < table - tol.contact and table - low > self._pocket(p):
             facts.append(BelowSupport(step=step, part=p, depth=round(table - low, 6)))
         if not held and rests_on:
             facts.append(self._column(step, p, state, up, table))
         return facts, table
 
     def _held(self, p, state, up) -> bool:
-        """Held sideways: in a vertical fit with a placed part, or blocked along every
-        candidate direction across the up direction."""
+        """Held sideways: by a cradle fixture, in a vertical fit with a placed part, or
+        blocked along every candidate direction across the up direction."""
+        if self._cradled(p):
+            return True
         g = self.rel.contacts
         for q in state - {p}:
             if g.has_edge(p, q) and any(c.kind == "cylindrical" and abs(np.dot(c.axis, up)) > 0.9

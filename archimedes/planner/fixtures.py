@@ -1,0 +1,119 @@
+"""Fixture design with manifold3d (paper §IV: fixtures when reordering is exhausted).
+
+* A **nest plate** takes the table's place under the assembly, with a pocket under each
+  part that reaches below the support surface: the part's silhouette grown by a
+  clearance, as deep as it protrudes plus a margin.
+* A **cradle** is a sleeve standing on the table round a part that would topple, bored
+  to the part's silhouette plus a clearance, half as high as the part.
+
+Each fixture is a real solid in the design frame (mm), checked not to cut into any part
+of the assembly, and written as STL with the plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import manifold3d as mf
+import numpy as np
+
+from ..model.csg import manifold_to_arrays
+from ..transforms import rotation_between
+
+CLEARANCE = 0.2      # mm round a part in a pocket or a cradle
+MARGIN = 0.3         # mm below the deepest protrusion
+WALL = 3.0           # mm of material round pockets and bores
+FLOOR = 2.0          # mm of plate under the deepest pocket
+
+
+@dataclass
+class FixtureDesign:
+    """A fixture: its kind, the parts it takes (pockets: part -> depth; holds: parts it
+    keeps upright), its solid (design frame, mm) and its orientation's up axis."""
+
+    name: str
+    kind: str
+    up: tuple[float, float, float]
+    pockets: dict[str, float] = field(default_factory=dict)
+    holds: tuple[str, ...] = ()
+    vertices: np.ndarray | None = None
+    faces: np.ndarray | None = None
+
+    def to_data(self, stl: str | None = None) -> dict:
+        return {"name": self.name, "kind": self.kind, "up": list(self.up),
+                "pockets": {k: round(v, 6) for k, v in sorted(self.pockets.items())},
+                "holds": list(self.holds), "stl": stl,
+                "volume_mm3": round(float(self.solid().volume()), 3)}
+
+    def solid(self) -> mf.Manifold:
+        mesh = mf.Mesh64(vert_properties=np.ascontiguousarray(self.vertices, np.float64),
+                         tri_verts=np.ascontiguousarray(self.faces, np.uint64))
+        return mf.Manifold(mesh)
+
+    def stl_bytes(self) -> bytes:
+        import trimesh
+
+        return trimesh.Trimesh(self.vertices, self.faces, process=False).export(file_type="stl")
+
+
+def _to_frame(up) -> np.ndarray:
+    """4x4 taking design coordinates to a frame whose +z is ``up``."""
+    m = np.eye(4)
+    m[:3, :3] = rotation_between(up, (0.0, 0.0, 1.0))
+    return m
+
+
+def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
+    return solid.transform([list(map(float, row)) for row in m[:3, :4]])
+
+
+def _silhouette(solid: mf.Manifold) -> mf.CrossSection:
+    return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive)
+
+
+def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate") -> FixtureDesign:
+    """A nest plate whose top is the support surface at height ``table`` along ``up``,
+    pocketed under each part of ``protruding`` (part -> depth below the table)."""
+    to = _to_frame(up)
+    back = np.linalg.inv(to)
+    parts = {n: _apply(asm.parts[n].solid, to) for n in asm.names}
+    # the plate covers what rests on the table, with a wall beyond it
+    foot = mf.CrossSection()
+    for n, s in parts.items():
+        lo = s.bounding_box()[2]
+        if lo <= table + 0.05:
+            foot = foot + _silhouette(s)
+    deepest = max(protruding.values())
+    thickness = deepest + MARGIN + FLOOR
+    outline = mf.CrossSection.hull(foot).offset(WALL, mf.JoinType.Round)
+    plate = mf.Manifold.extrude(outline, thickness).translate((0, 0, table - thickness))
+    pockets = {}
+    for n, depth in sorted(protruding.items()):
+        hole = _silhouette(parts[n]).offset(CLEARANCE, mf.JoinType.Round)
+        pocket_depth = depth + MARGIN
+        plate = plate - mf.Manifold.extrude(hole, pocket_depth + 1.0).translate((0, 0, table - pocket_depth))
+        pockets[n] = pocket_depth
+    solid = _apply(plate, back)
+    v, f = manifold_to_arrays(solid)
+    return FixtureDesign(name, "nest", tuple(float(x) for x in up), pockets, (), v, f)
+
+
+def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> FixtureDesign | None:
+    """A sleeve round ``part`` from the table up to half its height; None when it would
+    cut into another part of the assembly."""
+    to = _to_frame(up)
+    back = np.linalg.inv(to)
+    s = _apply(asm.parts[part].solid, to)
+    lo, hi = s.bounding_box()[2], s.bounding_box()[5]
+    height = 0.5 * (hi - lo) + (lo - table)
+    if height <= 0:
+        return None
+    sil = _silhouette(s)
+    ring = sil.offset(CLEARANCE + WALL, mf.JoinType.Round) - sil.offset(CLEARANCE, mf.JoinType.Round)
+    sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table))
+    solid = _apply(sleeve, back)
+    for other in asm.names:
+        if (solid ^ asm.parts[other].solid).volume() > 1e-3:
+            return None
+    v, f = manifold_to_arrays(solid)
+    return FixtureDesign(name or f"cradle_{part}", "cradle", tuple(float(x) for x in up), {}, (part,), v, f)
