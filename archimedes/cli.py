@@ -172,6 +172,78 @@ def cmd_evaluate(args) -> int:
     return 0 if ev.feasible else 1
 
 
+def _dump(data: dict, path: str) -> str:
+    """Plans and reports as YAML or JSON (by extension), deterministically."""
+    if str(path).endswith((".yaml", ".yml")):
+        import yaml
+
+        return yaml.safe_dump(data, sort_keys=True, default_flow_style=None, width=100)
+    return json.dumps(data, indent=2, sort_keys=True) + "\n"
+
+
+def cmd_plan(args) -> int:
+    from pathlib import Path
+
+    from .errors import InputError
+    from .fileio import atomic_write
+    from .planner import plan_assembly, validate
+    from .planner.query import ask_terminal, parse_split, read_answers
+
+    asm = _assembly(args.assembly)
+    dirs, disabled, params = _rules_setup(args)
+    split = None
+    if args.split:
+        split = parse_split(args.split, asm.names)
+    elif args.answers:
+        split = read_answers(args.answers, asm.names)
+    ask = ask_terminal if args.interactive else None
+    if args.out and not str(args.out).endswith((".yaml", ".yml", ".json")):
+        raise InputError("the plan is written as .yaml or .json", args.out)
+    result = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
+                           discovery=not args.no_discovery)
+    plan = result["plan"]
+    out_dir = Path(args.out).parent if args.out else None
+    for fx, data in zip(result["fixtures"], plan["fixtures"]):
+        if out_dir is not None:
+            stl = out_dir / f"{fx.name}.stl"
+            atomic_write(stl, fx.stl_bytes())
+            data["stl"] = stl.name
+    validate(plan)
+    print(format_plan(plan, args.explain))
+    if args.out:
+        atomic_write(args.out, _dump(plan, args.out))
+        print(f"wrote {args.out}" + "".join(f", {f['stl']}" for f in plan["fixtures"] if f.get("stl")))
+    return 0
+
+
+def format_plan(plan: dict, explain: bool = False) -> str:
+    from .relations import direction_name
+
+    lines = [f"{plan['assembly']}: {len(plan['steps'])} steps, {plan['orientation']['name']}"]
+    for s in plan["steps"]:
+        d = direction_name(s["direction"]) if s["direction"] else ""
+        what = ", ".join(s["moving"]) if s["moving"] else "+".join(s["base"])
+        onto = f" into/onto {', '.join(s['base'])}" if s["moving"] and s["base"] else ""
+        extra = f"  [{s['orientation']['name']}" + (f", fixture {s['fixture']}" if s["fixture"] else "") + "]"
+        lines.append(f"  {s['index']:>3} {s['operator']:<13} {what}{onto} {d}{extra}")
+        if explain:
+            lines += [f"        - {e}" for e in s["explanation"]]
+    c = plan["cost"]
+    lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s, {c['tool_changes']} tool changes, "
+                 f"{c['inversions']} inversions, {c['fixtures']} fixtures, {c['regrasps']} regrasps")
+    srch = plan.get("search", {})
+    if srch.get("first_feasible_cost") is not None:
+        lines.append(f"search: {srch['nodes']} steps tried, {srch['solutions']} complete plans; first "
+                     f"feasible cost {srch['first_feasible_cost']:g}, best {srch['best_cost']:g} "
+                     f"({srch['improvement']:g} better)")
+    for f in plan["fixtures"]:
+        lines.append(f"fixture {f['name']} ({f['kind']}): pockets {f['pockets'] or '-'}, holds {f['holds'] or '-'}")
+    if explain and plan.get("explanation"):
+        lines.append("why this order and these fixtures:")
+        lines += [f"  - {e}" for e in plan["explanation"]]
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
@@ -218,6 +290,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--explain", action="store_true", help="print why each rule fired")
     rule_options(p)
     p.set_defaults(func=cmd_evaluate)
+
+    p = sub.add_parser("plan", help="plan the assembly: the generic plan (.yaml or .json)")
+    p.add_argument("assembly", help=asm_help)
+    p.add_argument("--out", help="write the plan (.yaml or .json) and its fixtures' STL files")
+    p.add_argument("--explain", action="store_true", help="print the rules behind each step")
+    p.add_argument("--split", metavar="A,B,...", help="the parts of the first subassembly, if a split is needed")
+    p.add_argument("--answers", metavar="FILE", help="an answers file: split: [A, B, ...]")
+    p.add_argument("--interactive", action="store_true", help="ask at the terminal for a split when one is needed")
+    p.add_argument("--no-discovery", action="store_true", help="do not split into subassemblies automatically")
+    p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
+    rule_options(p)
+    p.set_defaults(func=cmd_plan)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

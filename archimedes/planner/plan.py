@@ -198,4 +198,28 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, fixture_file
     }
     for s in asm.subassemblies:
         plan["subassemblies"]["children"].append({"name": s.name, "parts": list(s.parts), "children": []})
+    plan["explanation"] = order_explanation(outcome)
     return plan
+
+
+def order_explanation(outcome) -> list[str]:
+    """Why this order and these fixtures: the infeasibilities the search met, by kind."""
+    seen: dict[str, dict] = {}
+    count: dict[str, int] = {}
+    for f in outcome.failures:
+        seen.setdefault(f["kind"], f)
+        count[f["kind"]] = count.get(f["kind"], 0) + 1
+    lines = []
+    for kind in sorted(seen):
+        f = seen[kind]
+        lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")
+    for fx in outcome.fixtures:
+        if fx.kind == "nest":
+            lines.append(f"fixture {fx.name}: no order avoids parts through the support surface, upright "
+                         f"or inverted; its pockets take {', '.join(sorted(fx.pockets))}")
+        else:
+            lines.append(f"fixture {fx.name}: holds {', '.join(fx.holds)} upright, which would topple")
+    if outcome.first_cost is not None and outcome.best_cost is not None and outcome.best_cost < outcome.first_cost:
+        lines.append(f"order: of {outcome.solutions} complete plans found, this one costs "
+                     f"{outcome.best_cost:g} against {outcome.first_cost:g} for the first")
+    return lines

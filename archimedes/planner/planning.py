@@ -39,11 +39,18 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     ctl, rel, _ = _controller(asm, params, rule_dirs, disabled, budget)
     if any(g.kind == "interlocked" for g in rel.groups):
         raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
-    outcome = ctl.ladder() if not split else None
+    # when the relations proved that no part-by-part sequence exists, go to the split
+    locked = any(g.kind == "subassembly" for g in rel.groups)
+    outcome = ctl.ladder() if not split and not locked else None
     if outcome is not None and outcome.sequence is not None:
         plan = build_plan(asm, outcome, params, item_order(asm, rel), {})
         return {"plan": plan, "fixtures": list(outcome.fixtures)}
-    reason = _reason(outcome) if outcome is not None else "a split was given"
+    if outcome is not None:
+        reason = _reason(outcome)
+    elif locked:
+        reason = "; ".join(g.describe() for g in rel.groups)
+    else:
+        reason = "a split was given"
     halves = None
     if split:
         halves = _check_split(asm, split, "--split")
@@ -160,4 +167,6 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
         "cost": cost,
         "search": {"split": [list(stay), list(move)], "join_direction": approach,
                    "halves": [base_plan["search"], moving_plan["search"]]},
+        "explanation": [f"subassemblies: {reason}"] + base_plan.get("explanation", [])
+        + moving_plan.get("explanation", []),
     }, "fixtures": fixtures}

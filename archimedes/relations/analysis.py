@@ -196,6 +196,7 @@ def analyze(asm: Assembly, modeler: Modeler) -> Relations:
     groups = _classify(stuck, directions, oracle) if stuck else []
 
     precedence, unidirectional = _precedence(order, removal_dir, oracle, blocking)
+    precedence.add_nodes_from(names)        # parts of a locked group have no order yet
     kernel = nx.transitive_reduction(precedence) if nx.is_directed_acyclic_graph(precedence) else precedence.copy()
     kernel.add_nodes_from(precedence.nodes)
     return Relations(asm.name, contacts, directions, blocking, order, removal_dir, groups,

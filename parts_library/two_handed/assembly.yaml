@@ -2,7 +2,8 @@
 # Two C-channels nest along x. Each carries a pin in a blind hole, and each pin is
 # capped by the other channel's flange, so every single part is locked by the rest.
 # Channel A with its pin slides out along -x from channel B with its pin, and each pin
-# lifts out of its own channel: build the halves apart, then join them.
+# lifts out of its own channel (A's through an access hole in its top flange): build
+# the halves apart, then join them.
 assembly: two_handed
 units: mm
 description: Nested channels with captive pins (4 parts, needs two subassemblies)
@@ -18,6 +19,8 @@ parts:
         - {box: [16, 20, 2], translate: [-4, 0, -8]}
       holes:
         - {diameter: 3.02, at: [-2, 0, -6], axis: [0, 0, -1], depth: 1}
+        # an access hole in the top flange, for putting pin_a in
+        - {diameter: 3.5, at: [-2, 0, 8], axis: [0, 0, -1], depth: 2}
   - name: pin_a
     category: pin
     shape: {stepped_cylinder: [[3.0, 3.0]]}

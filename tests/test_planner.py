@@ -1,0 +1,228 @@
+"""The planner: plans that honour every rule (checked by replaying them with the modeler,
+independently of the planner), fixtures, subassembly splits three ways, the schema."""
+
+import json
+import math
+import os
+import pty
+import select
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import trimesh
+
+from archimedes.model import library_names, load_assembly
+from archimedes.modeler import ManifoldModeler
+from archimedes.planner import PlanningError, plan_assembly, validate
+
+PINS = ["pin_1", "pin_2", "pin_3", "pin_4"]
+
+
+@pytest.fixture(scope="module")
+def wheel_plan():
+    asm = load_assembly("pattern_wheel")
+    return asm, plan_assembly(asm, budget=120)
+
+
+def replay(asm, plan):
+    """Check a plan with the modeler alone: every moving part travels into place without
+    cutting into anything already there; no part stands free and slender (the paper's
+    height/diameter rule, re-derived here); the pins are in before the weld; the weld's
+    spots can be seen from above by the laser."""
+    m = ManifoldModeler(asm)
+    placed: list[str] = []
+    up = np.array(plan["orientation"]["up"])
+    for step in plan["steps"]:
+        if step["operator"] == "weld":
+            weld = next(w for w in asm.welds if w.name == step["weld"]["name"])
+            a, b = weld.parts
+            through = [p for p in asm.names if p in placed and p not in (a, b)
+                       and any(c.kind == "cylindrical" for c in m.contacts(p, a))
+                       and any(c.kind == "cylindrical" for c in m.contacts(p, b))]
+            assert set(PINS) <= set(through), "the pins must be in before the weld"
+            cone = [np.array(weld.approach)] + [
+                np.array([math.sin(t) * math.cos(f), math.sin(t) * math.sin(f), math.cos(t)])
+                for t in (0.25, 0.5) for f in np.linspace(0, 2 * math.pi, 12, endpoint=False)]
+            seen = np.array(m.visibility(weld.points, cone, placed))
+            assert seen.any(axis=1).all(), "the laser must reach every spot"
+            continue
+        travel = -np.array(step["direction"])          # back out along the approach
+        for p in step["moving"]:
+            for q in placed:
+                assert not m.collides_along(p, q, travel), (p, "hits", q)
+        placed += step["moving"]
+        for p in step["moving"]:
+            fits = [q for q in placed if q != p and any(
+                c.kind == "cylindrical" and abs(np.dot(c.axis, up)) > 0.9 for c in m.contacts(p, q))]
+            if not fits:
+                v = asm.parts[p].design_vertices
+                h = np.ptp(v @ up)
+                w = min(np.ptp(v[:, 0]), np.ptp(v[:, 1]))
+                assert h / w <= 1.5, f"{p} stands free and slender"
+    assert sorted(placed) == sorted(asm.names)
+
+
+def test_pattern_wheel_plan_honours_every_rule(wheel_plan):
+    asm, result = wheel_plan
+    plan = result["plan"]
+    validate(plan)
+    replay(asm, plan)
+    ops = [s["operator"] for s in plan["steps"]]
+    assert ops.count("weld") == 1 and "multi-insert" in ops and "multi-onsert" in ops
+
+
+def test_pattern_wheel_needs_a_nest_plate_and_gets_one(wheel_plan, tmp_path, run_cli):
+    asm, result = wheel_plan
+    (nest,) = result["fixtures"]
+    assert nest.kind == "nest" and set(nest.pockets) == set(PINS)
+    assert all(d == pytest.approx(0.8 + 0.3) for d in nest.pockets.values())
+    solid = nest.solid()
+    for p in asm.names:                      # the fixture cuts into no part
+        assert (solid ^ asm.parts[p].solid).volume() < 1e-3
+    code, out, err = run_cli("plan", "pattern_wheel", "--budget", "20", "--out", tmp_path / "plan.yaml")
+    assert code == 0, err
+    mesh = trimesh.load(tmp_path / "nest_plate.stl")
+    assert mesh.is_watertight and mesh.volume > 100
+    assert "nest_plate.stl" in (tmp_path / "plan.yaml").read_text()
+
+
+def test_fixtures_cost_more_than_reorderings(wheel_plan):
+    _, result = wheel_plan
+    cost = result["plan"]["cost"]
+    assert cost["weights"]["weight_fixture"] > cost["weights"]["weight_inversion"]
+    assert cost["total"] >= cost["makespan_s"] + cost["weights"]["weight_fixture"]
+
+
+def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
+    _, result = wheel_plan
+    s = result["plan"]["search"]
+    assert s["best_cost"] < s["first_feasible_cost"]
+    assert s["improvement"] == pytest.approx(s["first_feasible_cost"] - s["best_cost"])
+    # the weld moves after the cogs: one tool change fewer
+    assert s["sequence"].index("weld:disk_weld") > s["sequence"].index("cog_4")
+    assert s["first_sequence"].index("weld:disk_weld") < s["first_sequence"].index("cog_1")
+
+
+def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):
+    _, result = wheel_plan
+    plan = result["plan"]
+    step = next(s for s in plan["steps"] if s["operator"] == "multi-insert")
+    assert step["moving"] == PINS and step["base"] == ["base_disk", "top_disk"]
+    assert step["direction"] == [0.0, 0.0, -1.0] and step["fixture"] == "nest_plate"
+    assert step["orientation"]["rotation"] == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    assert any("operators_insert" in e for e in step["explanation"])
+    weld = next(s for s in plan["steps"] if s["operator"] == "weld")
+    assert len(weld["weld"]["surfaces"]) == 4
+    # the DAG: the weld after the pins; the four cogs and the pins' step not in parallel
+    idx = {s["operator"] + ":" + ",".join(s["moving"]): s["index"] for s in plan["steps"]}
+    edges = {tuple(e) for e in plan["parallel"]}
+    assert all(a < b for a, b in edges)
+    assert plan["subassemblies"]["children"][0]["parts"] == ["base_disk", "top_disk"]
+
+
+def test_plans_are_deterministic(tmp_path, run_cli):
+    for name in ("a.json", "b.json"):
+        code, _, err = run_cli("plan", "tall_stack", "--budget", "10", "--out", tmp_path / name)
+        assert code == 0, err
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    validate(json.loads((tmp_path / "a.json").read_text()))
+
+
+def test_subassembly_case_by_automatic_discovery():
+    asm = load_assembly("two_handed")
+    plan = plan_assembly(asm, budget=10)["plan"]
+    validate(plan)
+    join = plan["steps"][-1]
+    assert join["operator"] == "join"
+    assert {frozenset(join["moving"]), frozenset(join["base"])} == {
+        frozenset({"channel_a", "pin_a"}), frozenset({"channel_b", "pin_b"})}
+    assert plan["cost"]["inversions"] >= 1          # the base half is turned for the join
+    assert len(plan["subassemblies"]["children"]) == 2
+
+
+def test_subassembly_case_by_split_flag(run_cli):
+    code, out, err = run_cli("plan", "two_handed", "--no-discovery", "--split", "channel_b,pin_b",
+                             "--budget", "10")
+    assert code == 0, err and "join" in out
+    code, out, err = run_cli("plan", "two_handed", "--no-discovery", "--budget", "10")
+    assert code == 3 and "cannot be taken apart one part at a time" in err and "--split" in err
+
+
+def test_bad_splits_are_refused(run_cli, tmp_path):
+    code, _, err = run_cli("plan", "two_handed", "--split", "channel_a,pin_z")
+    assert code == 2 and "unknown part 'pin_z'" in err
+    code, _, err = run_cli("plan", "two_handed", "--split", "channel_a,pin_a,channel_b,pin_b")
+    assert code == 2 and "both subassemblies need at least one part" in err
+    answers = tmp_path / "answers.yaml"
+    answers.write_text("split: [channel_a, pin_a]\n")
+    code, out, err = run_cli("plan", "two_handed", "--no-discovery", "--answers", answers, "--budget", "5")
+    assert code == 0, err
+
+
+def test_subassembly_case_at_the_interactive_prompt(tmp_path):
+    """The operator answers at a real terminal (a pty): a wrong answer first, then the split."""
+    out = tmp_path / "plan.json"
+    pid, fd = pty.fork()
+    if pid == 0:
+        os.execv(sys.executable, [sys.executable, "-m", "archimedes", "plan", "two_handed",
+                                  "--interactive", "--no-discovery", "--budget", "5", "--out", str(out)])
+    text, answered = b"", 0
+    while True:
+        r, _, _ = select.select([fd], [], [], 120)
+        if not r:
+            break
+        try:
+            chunk = os.read(fd, 4096)
+        except OSError:
+            break
+        if not chunk:
+            break
+        text += chunk
+        if text.count(b"or q to stop:") > answered:
+            os.write(fd, b"9\n" if answered == 0 else b"3-4\n")
+            answered += 1
+    _, status = os.waitpid(pid, 0)
+    screen = text.decode(errors="replace")
+    assert "1  channel_a" in screen and "not understood" in screen
+    assert os.waitstatus_to_exitcode(status) == 0, screen
+    plan = json.loads(out.read_text())
+    assert plan["search"]["split"] == [["channel_a", "pin_a"], ["channel_b", "pin_b"]] or \
+        plan["search"]["split"] == [["channel_b", "pin_b"], ["channel_a", "pin_a"]]
+
+
+def test_interactive_without_a_terminal_never_waits(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "archimedes", "plan", "two_handed", "--interactive",
+                           "--no-discovery"], capture_output=True, text=True, stdin=subprocess.DEVNULL,
+                          timeout=120)
+    assert proc.returncode == 2 and "needs a terminal" in proc.stderr
+
+
+def test_the_interlocked_case_fails_with_a_reason():
+    with pytest.raises(PlanningError) as info:
+        plan_assembly(load_assembly("chain_links"))
+    assert "interlocked" in str(info.value) and "link_1" in str(info.value)
+
+
+def test_every_library_entry_plans_or_fails_with_a_named_reason(run_cli, tmp_path):
+    outcomes = {}
+    for name in library_names():
+        code, out, err = run_cli("plan", name, "--budget", "5", "--out", tmp_path / name / "plan.json")
+        outcomes[name] = code
+        if code == 0:
+            validate(json.loads((tmp_path / name / "plan.json").read_text()))
+        else:
+            assert code == 3 and err.startswith("archimedes: ") and "no plan:" in err, err
+            assert not (tmp_path / name / "plan.json").exists()
+    assert outcomes["pattern_wheel"] == 0 and outcomes["tall_stack"] == 0
+    assert outcomes["two_handed"] == 0 and outcomes["chain_links"] == 3
+
+
+def test_a_plan_that_breaks_the_schema_is_named(wheel_plan):
+    from archimedes.errors import InputError
+
+    bad = json.loads(json.dumps(wheel_plan[1]["plan"]))
+    bad["steps"][0]["operator"] = "hammer"
+    with pytest.raises(InputError, match="steps/0/operator"):
+        validate(bad)
