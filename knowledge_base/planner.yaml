@@ -6,4 +6,4 @@ planner:
   weight_fixture: 120.0         # per fixture designed
   weight_tool_change: 1.0       # per change between gripper and vacuum (plus its duration)
   weight_regrasp: 20.0          # per regrasp (the grasp planner avoids them)
-  budget_nodes: 400             # steps tried in the search for a better plan
+  budget_nodes: 150             # steps tried, after the first plan, in search of a better one

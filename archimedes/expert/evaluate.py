@@ -211,13 +211,19 @@ class Evaluator:
     def check_step(self, prefix: list[str], item: str, orientation: str = "+z") -> StepResult:
         """Judge adding ``item`` after ``prefix`` (taken as feasible), reusing one engine."""
         up = np.array(ORIENTATIONS[orientation])
-        if self._engine is None:
-            self._engine = build_engine(self.params, self.rule_dirs, self.disabled)
-        engine = self._engine
-        engine.reset()
+        key = (orientation, tuple(f.name for f in self.fixtures))
+        if self._engine is None or self._engine[0] != key:
+            engine = build_engine(self.params, self.rule_dirs, self.disabled)
+            engine.reset()
+            for f in self._static_facts(orientation):
+                engine.declare(f)
+            engine.run()
+            self._engine = (key, engine, set(engine.facts.keys()))
+        _, engine, static = self._engine
+        # take back what the last check declared (and what its rules concluded)
+        for fid in [k for k in engine.facts.keys() if k not in static]:
+            engine.retract(fid)
         engine.firings = []
-        for f in self._static_facts(orientation):
-            engine.declare(f)
         welded = set()
         for i, x in enumerate(prefix):
             engine.declare(Placed(item=x, step=i))
@@ -225,7 +231,8 @@ class Evaluator:
                 welded.add(x[5:])
                 engine.declare(Welded(weld=x[5:]))
         parts = [x for x in prefix if not x.startswith("weld:")]
-        table = min((float((self.asm.parts[x].design_vertices @ up).min()) for x in parts), default=None)
+        # the support surface: the base of the first part, the one resting on the table
+        table = float((self.asm.parts[parts[0]].design_vertices @ up).min()) if parts else None
         step = len(prefix)
         facts, _ = self._step_facts(step, item, list(prefix), welded, up, orientation, table)
         for f in facts:

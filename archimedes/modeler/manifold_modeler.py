@@ -98,6 +98,10 @@ class ManifoldModeler:
         return out.tolist()
 
     def properties(self, a: str) -> Properties:
+        return self._properties(a)
+
+    @lru_cache(maxsize=None)
+    def _properties(self, a: str) -> Properties:
         p = self._part(a)
         v, f = self._mesh(a)
         volume, com = mass_properties(v, f)
