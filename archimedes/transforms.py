@@ -45,6 +45,14 @@ def rotation_between(a, b) -> np.ndarray:
     return np.eye(3) + vx + vx @ vx / (1 + c)
 
 
+def basis(n) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors ``u, w`` completing unit ``n`` to a right-handed frame."""
+    n = np.asarray(n, float)
+    u = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+    u /= np.linalg.norm(u)
+    return u, np.cross(n, u)
+
+
 def apply(matrix: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Apply a 4x4 transform to ``points : (n, 3)``."""
     points = np.asarray(points, float)

@@ -266,3 +266,9 @@ def test_every_rule_has_a_docstring_and_a_module_prefix():
 def test_the_rules_page_is_current():
     page = (bundled_rules_dir() / "RULES.md").read_text()
     assert page == rules_page(), "regenerate with: archimedes rules --doc rules/RULES.md"
+
+
+def test_reorder_rules_stay_silent_on_a_feasible_order(wheel):
+    ev = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
+    assert ev.feasible and not any(s.reorders for s in ev.steps)
+    assert not any(f.rule.startswith("reorder") for s in ev.steps for f in s.firings)

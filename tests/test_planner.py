@@ -226,3 +226,26 @@ def test_a_plan_that_breaks_the_schema_is_named(wheel_plan):
     bad["steps"][0]["operator"] = "hammer"
     with pytest.raises(InputError, match="steps/0/operator"):
         validate(bad)
+
+
+def test_a_part_that_would_topple_gets_a_cradle(write, tmp_path, run_cli):
+    path = write("pin/assembly.yaml", """
+        units: mm
+        parts:
+          - {name: dowel, category: pin, shape: {stepped_cylinder: [[3.0, 12.0]]}}
+    """)
+    code, out, err = run_cli("plan", path, "--budget", "5", "--out", tmp_path / "out" / "plan.json")
+    assert code == 0, err
+    plan = json.loads((tmp_path / "out" / "plan.json").read_text())
+    (fx,) = plan["fixtures"]
+    assert fx["kind"] == "cradle" and fx["holds"] == ["dowel"]
+    assert plan["steps"][0]["fixture"] == fx["name"]
+    sleeve = trimesh.load(tmp_path / "out" / fx["stl"])
+    assert sleeve.is_watertight
+    assert sleeve.bounds[1][2] == pytest.approx(6.0)            # half the dowel's height
+    from archimedes.planner.fixtures import CLEARANCE, design_cradle
+
+    asm = load_assembly(path)
+    cradle = design_cradle(asm, "dowel", (0.0, 0.0, 1.0), 0.0)
+    # the sleeve clears the dowel all round by the clearance (less the facets' sagitta)
+    assert asm.parts["dowel"].solid.min_gap(cradle.solid(), 1.0) == pytest.approx(CLEARANCE, abs=0.02)

@@ -26,7 +26,9 @@ from ..resources import knowledge
 from ..knowledge_base.facts import (AlignedHoles, BelowSupport, BlockedAlong, Column, Contact,
                                     Dimensions, Entry, Fit, Infeasible, Operator, Orientation,
                                     Param, Part, Placed, Reorder, State, Supported, Welded, Fixture,
+                                    OnTable,
                                     WeldSeam, WeldVisibility)
+from ..modeler.geometry import basis, distance_inside
 from .engine import Firing, build_engine
 
 ORIENTATIONS = {"+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0),
@@ -322,6 +324,7 @@ class Evaluator:
             rests_on = ("held",)
         if on_table:
             rests_on = rests_on + ("table",)
+            facts.append(OnTable(part=p))
         held = bool(self._held(p, state, up))
         facts.append(Supported(step=step, part=p, on=rests_on, held=held))
         if low < table - tol.contact and table - low > self._pocket(p):
@@ -413,9 +416,7 @@ class Evaluator:
 def _cone(axis: np.ndarray, half: float, n: int) -> list[np.ndarray]:
     """The axis, then two rings of ``n`` directions at half and full cone angle."""
     axis = axis / np.linalg.norm(axis)
-    u = np.cross(axis, [1.0, 0, 0] if abs(axis[0]) < 0.9 else [0, 1.0, 0])
-    u /= np.linalg.norm(u)
-    w = np.cross(axis, u)
+    u, w = basis(axis)
     out = [axis]
     for ang in (half / 2, half):
         for k in range(n):
@@ -426,20 +427,8 @@ def _cone(axis: np.ndarray, half: float, n: int) -> list[np.ndarray]:
 
 def _margin(com, outline, up) -> float:
     """Distance of the centre of mass's projection inside the support outline."""
-    u = np.cross(up, [1.0, 0, 0] if abs(up[0]) < 0.9 else [0, 1.0, 0])
-    u /= np.linalg.norm(u)
-    w = np.cross(up, u)
-    ring = np.c_[outline @ u, outline @ w]
-    q = np.array([com @ u, com @ w])
-    area = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
-    if area < 0:
-        ring = ring[::-1]
-    p0, p1 = ring, np.roll(ring, -1, axis=0)
-    e = p1 - p0
-    length = np.linalg.norm(e, axis=1)
-    ok = length > 1e-12
-    inward = np.c_[-e[ok, 1], e[ok, 0]] / length[ok, None]
-    return float(np.min(np.einsum("ij,ij->i", q - p0[ok], inward)))
+    u, w = basis(up)
+    return distance_inside(np.array([com @ u, com @ w]), np.c_[outline @ u, outline @ w])
 
 
 def _plain(fact) -> dict:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import manifold3d as mf
 import numpy as np
 
+from ..transforms import basis
 from ..resources import knowledge
 
 
@@ -57,9 +58,7 @@ def shape_summary(vertices: np.ndarray, faces: np.ndarray, volume: float, centro
         height, diameter = float(np.ptp(along)), float(2 * radial.max())
         # equal moments are not enough (a square bar has them): the silhouette across the
         # axis must fill its circumscribed circle
-        u = np.cross(axis, [1.0, 0, 0] if abs(axis[0]) < 0.9 else [0, 1.0, 0])
-        u /= np.linalg.norm(u)
-        w = np.cross(axis, u)
+        u, w = basis(axis)
         hull = mf.CrossSection.hull_points(np.c_[v @ u, v @ w])
         if hull.area() >= 0.95 * np.pi * (diameter / 2) ** 2:
             out.update(round=True, axis=axis.tolist(), height=height, diameter=diameter,

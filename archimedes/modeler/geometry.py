@@ -18,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import tol
+from ..transforms import basis
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
 
@@ -29,6 +30,21 @@ def unit(v) -> np.ndarray:
     if n < 1e-12:
         raise ValueError("zero-length direction")
     return v / n
+
+
+def distance_inside(q: np.ndarray, ring: np.ndarray) -> float:
+    """Distance from 2D point ``q`` to the boundary of the convex polygon ``ring : (k, 2)``
+    (either winding); negative when ``q`` is outside."""
+    ring = np.asarray(ring, float)
+    area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
+    if area2 < 0:
+        ring = ring[::-1]
+    p0 = ring
+    e = np.roll(ring, -1, axis=0) - p0
+    length = np.linalg.norm(e, axis=1)
+    ok = length > 1e-12
+    inward = np.c_[-e[ok, 1], e[ok, 0]] / length[ok, None]      # counter-clockwise: left is in
+    return float(np.min(np.einsum("ij,ij->i", np.asarray(q, float) - p0[ok], inward)))
 
 
 def triangles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -398,12 +414,10 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
     of A, or an edge of A meets an edge of B, as A translates along unit ``d``.
 
     Only features whose silhouettes across ``d`` can meet are paired."""
-    u = np.cross(d, [1.0, 0, 0] if abs(d[0]) < 0.9 else [0, 1.0, 0])
-    u /= np.linalg.norm(u)
-    basis = np.c_[u, np.cross(d, u)]                       # (3, 2): coordinates across d
+    across = np.stack(basis(d), axis=1)                 # (3, 2): coordinates across d
     ta, tb = triangles(va, fa), triangles(vb, fb)
     na, nb = face_normals(ta), face_normals(tb)
-    pa2, pb2 = va @ basis, vb @ basis
+    pa2, pb2 = va @ across, vb @ across
     lo = np.maximum(pa2.min(0), pb2.min(0)) - tol.contact
     hi = np.minimum(pa2.max(0), pb2.max(0)) + tol.contact
     if np.any(lo > hi):
@@ -413,7 +427,7 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
         return np.all((points2 >= lo) & (points2 <= hi), axis=1)
 
     def tri_within(tris):
-        t2 = tris @ basis
+        t2 = tris @ across
         return np.all(t2.min(axis=1) <= hi, axis=1) & np.all(t2.max(axis=1) >= lo, axis=1)
 
     sa, sb = tri_within(ta), tri_within(tb)

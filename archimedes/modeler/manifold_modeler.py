@@ -16,13 +16,6 @@ from . import geometry as g
 from .protocol import Contact, Properties, RestingPose
 
 
-def _basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors completing ``n`` to a right-handed frame."""
-    u = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
-    u /= np.linalg.norm(u)
-    return u, np.cross(n, u)
-
-
 def mass_properties(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, np.ndarray]:
     """Volume and centroid of a closed mesh (signed tetrahedra from the origin)."""
     tris = g.triangles(vertices, faces)
@@ -120,7 +113,7 @@ class ManifoldModeler:
 
     @staticmethod
     def _hull_area(points: np.ndarray, normal: np.ndarray) -> tuple[float, list[list[float]]]:
-        u, w = _basis(normal)
+        u, w = g.basis(normal)
         hull = mf.CrossSection.hull_points(np.c_[points @ u, points @ w])
         polys = hull.to_polygons()
         if not polys:
@@ -145,14 +138,14 @@ class ManifoldModeler:
             corners = hv[np.unique(hf[sel])]
             plane = float(np.max(corners @ n))
             height = plane - float(com @ n)
-            u, w = _basis(n)
+            u, w = g.basis(n)
             section = mf.CrossSection.hull_points(np.c_[corners @ u, corners @ w])
             area = section.area()
             if area < 1e-9:
                 continue
             ring = np.asarray(section.to_polygons()[0])
             q = np.array([com @ u, com @ w])
-            margin = _signed_distance_inside(q, ring)
+            margin = g.distance_inside(q, ring)
             tip = float(np.degrees(np.arctan2(margin, height))) if height > 0 else 90.0
             poses.append(RestingPose(_t(n), float(area), float(height), float(margin), tip))
         poses.sort(key=lambda p: (-round(p.tip_angle_deg, 6), p.down))
@@ -188,17 +181,6 @@ def _boxes_near(va, vb, margin) -> bool:
     return bool(np.all(va.min(0) - margin <= vb.max(0)) and np.all(vb.min(0) - margin <= va.max(0)))
 
 
-def _signed_distance_inside(q: np.ndarray, ring: np.ndarray) -> float:
-    """Distance from q to the boundary of convex polygon ``ring``; negative outside."""
-    p0, p1 = ring, np.roll(ring, -1, axis=0)
-    e = p1 - p0
-    length = np.linalg.norm(e, axis=1)
-    ok = length > 1e-12
-    e, p0, length = e[ok], p0[ok], length[ok]
-    inward = np.c_[-e[:, 1], e[:, 0]] / length[:, None]      # CCW ring: left is inside
-    return float(np.min(np.einsum("ij,ij->i", q - p0, inward)))
-
-
 def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
     """Opposed coplanar faces; the area is the exact intersection of the two face sets."""
     ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
@@ -217,7 +199,7 @@ def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
             pb = sb & (np.abs(-db - off * tol.contact) <= 1.5 * tol.contact)
             if not pb.any():
                 continue
-            u, w = _basis(n)
+            u, w = g.basis(n)
 
             def section(tris):
                 polys = [np.c_[t @ u, t @ w] for t in tris]
@@ -308,7 +290,7 @@ def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
 
 
 def _angular_cover(normals: np.ndarray, axis: np.ndarray) -> float:
-    u, w = _basis(axis)
+    u, w = g.basis(axis)
     ang = np.degrees(np.arctan2(normals @ w, normals @ u)) % 360
     bins = np.unique((ang // 10).astype(int))
     return min(1.0, len(bins) / 36.0) if len(bins) < 34 else 1.0
