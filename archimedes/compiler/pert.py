@@ -1,0 +1,64 @@
+"""PERT and the critical path (paper §V: "PERT diagrams ... material requirement dates
+and identification of critical paths").
+
+Tasks are the plan's steps, with durations; ``edges`` say which must finish before which
+starts. The forward pass gives each task's earliest start and finish, the backward pass
+its latest, and the slack between them; the tasks with no slack form the critical path.
+A part is needed by the latest start of the first step that moves it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+
+
+@dataclass(frozen=True)
+class Schedule:
+    durations: dict[int, float]
+    earliest_start: dict[int, float]
+    earliest_finish: dict[int, float]
+    latest_start: dict[int, float]
+    latest_finish: dict[int, float]
+    makespan: float
+    critical_path: list[int]
+
+    def slack(self, task: int) -> float:
+        return self.latest_start[task] - self.earliest_start[task]
+
+
+def schedule(durations: dict[int, float], edges) -> Schedule:
+    """The critical-path schedule of ``durations`` (task -> s) under ``edges`` (u before v)."""
+    g = nx.DiGraph()
+    g.add_nodes_from(durations)
+    g.add_edges_from((int(u), int(v)) for u, v in edges)
+    if not nx.is_directed_acyclic_graph(g):
+        raise ValueError("the step order has a cycle")
+    order = list(nx.lexicographical_topological_sort(g))
+    es, ef = {}, {}
+    for t in order:
+        es[t] = max((ef[p] for p in g.predecessors(t)), default=0.0)
+        ef[t] = es[t] + durations[t]
+    makespan = max(ef.values(), default=0.0)
+    lf, ls = {}, {}
+    for t in reversed(order):
+        lf[t] = min((ls[s] for s in g.successors(t)), default=makespan)
+        ls[t] = lf[t] - durations[t]
+    eps = 1e-9
+    critical = [t for t in order if abs(ls[t] - es[t]) < eps]
+    # the critical path: follow zero-slack tasks that meet end to start
+    path, t = [], next((t for t in order if abs(es[t]) < eps and t in critical), None)
+    while t is not None:
+        path.append(t)
+        t = next((s for s in sorted(g.successors(t)) if s in critical and abs(es[s] - ef[t]) < eps), None)
+    return Schedule(dict(durations), es, ef, ls, lf, makespan, path)
+
+
+def parts_needed_by(steps: list[dict], sched: Schedule) -> dict[str, float]:
+    """For each part, the latest time its step may start: when it must be at hand."""
+    out: dict[str, float] = {}
+    for s in steps:
+        for p in s.get("moving", []):
+            out.setdefault(p, sched.latest_start[s["index"]])
+    return out

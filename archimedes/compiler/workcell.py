@@ -1,0 +1,133 @@
+"""The workcell: the robot, its tools and the rest of the cell (``knowledge_base/workcell.yaml``).
+
+The default robot is an Adept Two-like SCARA: two revolute links in the horizontal
+plane, a prismatic quill and a wrist rotation. :meth:`Scara.inverse` gives the joint
+angles for a tool position and yaw, or says why it cannot reach it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..model.yamlio import Where, check_keys, read_yaml
+from ..resources import data_dir
+
+
+@dataclass(frozen=True)
+class Scara:
+    """A four-axis SCARA. Lengths mm, angles degrees; joint limits as (low, high)."""
+
+    base: tuple[float, float, float]
+    link_1: float
+    link_2: float
+    flange_height: float
+    limits: dict[str, tuple[float, float]]
+
+    def forward(self, j1: float, j2: float, j3: float, j4: float, tcp: float = 0.0) -> np.ndarray:
+        """Tool-centre position (x, y, z) and yaw (degrees) for joint values."""
+        a1, a12 = math.radians(j1), math.radians(j1 + j2)
+        x = self.base[0] + self.link_1 * math.cos(a1) + self.link_2 * math.cos(a12)
+        y = self.base[1] + self.link_1 * math.sin(a1) + self.link_2 * math.sin(a12)
+        z = self.base[2] + self.flange_height - j3 - tcp
+        return np.array([x, y, z, j1 + j2 + j4])
+
+    def inverse(self, x: float, y: float, z: float, yaw: float = 0.0, tcp: float = 0.0,
+                lefty: bool = False) -> tuple[float, float, float, float]:
+        """Joint values (j1, j2, j3, j4) that put the tool centre at (x, y, z) with ``yaw``.
+
+        Raises ``ValueError`` naming the joint or the reach that is exceeded.
+        """
+        j1, j2 = self._planar(x, y, lefty)
+        j3 = self.base[2] + self.flange_height - tcp - z
+        j4 = yaw - j1 - j2
+        j4 = (j4 + 180.0) % 360.0 - 180.0
+        joints = {"j1": j1, "j2": j2, "j3": j3, "j4": j4}
+        for name, value in joints.items():
+            lo, hi = self.limits[name]
+            if not lo - 1e-9 <= value <= hi + 1e-9:
+                raise ValueError(f"joint {name} would be at {value:.2f}, outside its limits [{lo:g}, {hi:g}]")
+        return j1, j2, j3, j4
+
+    def _planar(self, x: float, y: float, lefty: bool) -> tuple[float, float]:
+        """The two arm angles that put the quill over (x, y)."""
+        dx, dy = x - self.base[0], y - self.base[1]
+        r2 = dx * dx + dy * dy
+        c2 = (r2 - self.link_1 ** 2 - self.link_2 ** 2) / (2 * self.link_1 * self.link_2)
+        if c2 > 1 + 1e-12 or c2 < -1 - 1e-12:
+            raise ValueError(f"({x:.1f}, {y:.1f}) is {math.sqrt(r2):.1f} mm from the base: outside "
+                             f"the reach {abs(self.link_1 - self.link_2):.0f} to {self.link_1 + self.link_2:.0f} mm")
+        c2 = max(-1.0, min(1.0, c2))
+        s2 = math.sqrt(1 - c2 * c2) * (1 if lefty else -1)
+        j1 = math.degrees(math.atan2(dy, dx) - math.atan2(self.link_2 * s2, self.link_1 + self.link_2 * c2))
+        return j1, math.degrees(math.atan2(s2, c2))
+
+    def reaches(self, x, y, z, yaw=0.0, tcp=0.0) -> bool:
+        """Whether the tool centre can be put there, in either arm configuration."""
+        for lefty in (False, True):
+            try:
+                self.inverse(x, y, z, yaw, tcp, lefty)
+                return True
+            except ValueError:
+                continue
+        return False
+
+    def dexterity(self, x, y) -> float:
+        """Yoshikawa's manipulability of the planar arm at (x, y): |sin j2| l1 l2
+        (0 at the edge of reach and on the axis, largest with the elbow square)."""
+        try:
+            _, j2 = self._planar(x, y, False)
+        except ValueError:
+            return 0.0
+        return abs(math.sin(math.radians(j2))) * self.link_1 * self.link_2
+
+
+@dataclass(frozen=True)
+class Workcell:
+    name: str
+    robot: Scara
+    tools: dict
+    data: dict
+
+    @property
+    def station(self) -> np.ndarray:
+        return np.array(self.data["assembly_station"], float)
+
+    def tcp(self, tool: str) -> float:
+        return float(self.tools[tool]["tcp"][2])
+
+
+def load_workcell(path: str | Path | None = None) -> Workcell:
+    """Read a workcell description (default: the bundled Adept Two-like cell)."""
+    path = Path(path) if path else data_dir("knowledge_base") / "workcell.yaml"
+    top = read_yaml(path)
+    where = Where(path)
+    check_keys(top, {"workcell"}, where.at(top), {"workcell"})
+    cell = top["workcell"]
+    check_keys(cell, {"name", "robot", "tools", "tool_changer", "compliance", "force_sensor",
+                      "assembly_station", "tray", "camera"}, where.at(cell), {"robot", "tools", "assembly_station", "tray"})
+    robot = cell["robot"]
+    check_keys(robot, {"kind", "base", "link_1", "link_2", "flange_height", "joints", "max_speed_mm_s",
+                       "payload_g"}, where.at(robot), {"link_1", "link_2", "flange_height", "joints"})
+    if robot.get("kind", "scara") != "scara":
+        raise where.at(robot, "kind").error(f"unsupported robot kind '{robot['kind']}' (only scara)")
+    joints = robot["joints"]
+    check_keys(joints, {"j1", "j2", "j3", "j4"}, where.at(joints), {"j1", "j2", "j3", "j4"})
+    limits = {}
+    for k, v in joints.items():
+        if not (isinstance(v, list) and len(v) == 2 and v[0] < v[1]):
+            raise where.at(joints, k).error(f"joint {k} limits must be [low, high]")
+        limits[k] = (float(v[0]), float(v[1]))
+    scara = Scara(tuple(float(x) for x in robot.get("base", [0, 0, 0])), float(robot["link_1"]),
+                  float(robot["link_2"]), float(robot["flange_height"]), limits)
+    for name, tool in cell["tools"].items():
+        if "tcp" not in tool:
+            raise where.at(cell["tools"], name).error(f"tool '{name}' needs a tcp offset")
+    tcp = max(float(t["tcp"][2]) for t in cell["tools"].values())
+    if not scara.reaches(*cell["assembly_station"][:2], float(cell["assembly_station"][2]), 0.0, tcp):
+        raise InputError("the robot cannot reach the assembly station with its longest tool", str(path))
+    return Workcell(str(cell.get("name", path.stem)), scara, dict(cell["tools"]), dict(cell))

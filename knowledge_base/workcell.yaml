@@ -1,0 +1,28 @@
+# The workcell the compiler targets by default: an Adept Two-like four-axis SCARA with a
+# tool changer, as in the paper's section II. Lengths in mm, angles in degrees; the cell
+# frame has its origin on the table under the robot's first joint, z up.
+workcell:
+  name: adept_two_cell
+  robot:
+    kind: scara
+    base: [0.0, 0.0, 0.0]          # first joint axis, on the table
+    link_1: 425.0                  # J1 to J2 axis distance
+    link_2: 375.0                  # J2 axis to the quill
+    flange_height: 300.0           # tool flange above the table, quill fully up
+    joints:                        # limits: J1, J2 revolute; J3 quill stroke (down); J4 wrist
+      j1: [-105.0, 105.0]
+      j2: [-150.0, 150.0]
+      j3: [0.0, 200.0]
+      j4: [-360.0, 360.0]
+    max_speed_mm_s: 2000.0
+    payload_g: 2000.0
+  tools:                           # offsets from the flange along -z to the tool centre point
+    gripper: {tcp: [0.0, 0.0, 120.0], kind: two_finger, io_close: 1, io_open: 2}
+    vacuum:  {tcp: [0.0, 0.0, 110.0], kind: vacuum, io_on: 3, io_off: 4}
+    welder:  {tcp: [0.0, 0.0, 160.0], kind: laser_spot, io_fire: 5}
+  tool_changer: {rack: [-150.0, 420.0, 0.0], spacing: 80.0, lock_io: 6}
+  compliance: {rcc: true, lateral_mm: 1.0, angular_deg: 1.5}
+  force_sensor: {guard_threshold_n: 5.0, search_speed_mm_s: 10.0}
+  assembly_station: [450.0, 0.0, 0.0]     # where the fixture or the base part sits
+  tray: {corner: [250.0, 250.0, 0.0], size: [400.0, 250.0], spacing: 6.0}
+  camera: {position: [450.0, 250.0, 600.0], resolution_px: [1280, 1024], pixel_mm: 0.05}
