@@ -244,6 +244,93 @@ def format_plan(plan: dict, explain: bool = False) -> str:
     return "\n".join(lines)
 
 
+def _read_plan(path: str) -> dict:
+    from pathlib import Path
+
+    from .errors import InputError
+    from .model.yamlio import read_yaml
+    from .planner import validate
+
+    p = Path(path)
+    if p.suffix.lower() == ".json":
+        try:
+            plan = json.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise InputError("plan file not found", path) from None
+        except json.JSONDecodeError as exc:
+            raise InputError(f"not JSON: {exc.msg} at line {exc.lineno}", path) from None
+    else:
+        plan = read_yaml(p)
+    if not isinstance(plan, dict):
+        raise InputError("a plan is a mapping", path)
+    validate(json.loads(json.dumps(plan)), path)
+    return plan
+
+
+def _compile(plan, asm, args, out_dir, targets):
+    from .compiler.compile import compile_plan
+    from .compiler.workcell import load_workcell
+    from .modeler import ManifoldModeler
+
+    _, _, params = _rules_setup(args)
+    return compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(args.workcell), params, targets,
+                        out_dir, args.targets or ())
+
+
+def cmd_compile(args) -> int:
+    from pathlib import Path
+
+    from .errors import InputError
+    from .model import load_assembly
+
+    plan = _read_plan(args.plan)
+    source = Path(plan.get("source", ""))
+    if not source.is_file():
+        source = Path(args.plan).parent / source.name if source.name else source
+    try:
+        asm = load_assembly(args.assembly or (source if source.is_file() else plan["assembly"]))
+    except InputError as exc:
+        raise InputError(f"cannot find the plan's assembly ({exc.message}); give --assembly", args.plan) from None
+    targets = [t for x in args.target for t in x.split(",") if t]
+    result = _compile(plan, asm, args, args.out, targets)
+    for name, files in result["targets"].items():
+        print(f"{name}: " + ", ".join(files))
+    print("layout: " + ", ".join(result["layout"]))
+    return 0
+
+
+def cmd_run(args) -> int:
+    """The main job: model -> relations -> plan -> every target."""
+    from pathlib import Path
+
+    from .compiler.skeleton import registry
+    from .fileio import atomic_write
+    from .planner import plan_assembly, validate
+
+    asm = _assembly(args.assembly)
+    dirs, disabled, params = _rules_setup(args)
+    out = Path(args.out)
+    result = plan_assembly(asm, params, dirs, disabled, args.budget)
+    plan = result["plan"]
+    for fx, data in zip(result["fixtures"], plan["fixtures"]):
+        atomic_write(out / f"{fx.name}.stl", fx.stl_bytes())
+        data["stl"] = f"{fx.name}.stl"
+    validate(plan)
+    atomic_write(out / "plan.yaml", _dump(plan, "plan.yaml"))
+    targets = sorted(registry(args.targets or ()))
+    compiled = _compile(plan, asm, args, out, targets)
+    summary = {"assembly": asm.name, "steps": len(plan["steps"]), "cost": plan["cost"],
+               "fixtures": [f["name"] for f in plan["fixtures"]],
+               "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in compiled["targets"].items()},
+               "simulation": "not run (issue 7)"}
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    print(format_plan(plan))
+    for name, files in compiled["targets"].items():
+        print(f"{name}: " + ", ".join(str(Path(f).relative_to(out)) for f in files))
+    print(f"wrote {out}/ (plan.yaml, layout.png, summary.json and the programs)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
@@ -302,6 +389,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
     rule_options(p)
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("compile", help="compile a plan for targets (vplus, rapid, sim, pert, ...)")
+    p.add_argument("plan", help="a plan file (.yaml or .json) from archimedes plan")
+    p.add_argument("--target", action="append", required=True, metavar="NAME",
+                   help="a target name (repeatable, or comma-separated)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    p.add_argument("--targets", action="append", metavar="DIR", help="a directory of extra target folders")
+    p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
+    rule_options(p)
+    p.set_defaults(func=cmd_compile)
+
+    p = sub.add_parser("run", help="the main job: plan the assembly and compile it for every target")
+    p.add_argument("assembly", help=asm_help)
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
+    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    p.add_argument("--targets", action="append", metavar="DIR", help="a directory of extra target folders")
+    rule_options(p)
+    p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

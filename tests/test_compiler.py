@@ -88,3 +88,189 @@ def test_bad_workcell_files_are_named(tmp_path):
                    "  tools: {}\n  assembly_station: [450, 0, 0]\n  tray: {}\n")
     with pytest.raises(InputError, match="missing key 'j2'|limits must be"):
         load_workcell(bad)
+
+
+# --- compiling the pattern wheel -------------------------------------------------------
+
+import json as _json
+
+from archimedes.compiler.compile import compile_plan
+from archimedes.compiler.skeleton import registry, render
+from archimedes.compiler.syntax import check_rapid, check_vplus
+from archimedes.expert import load_params
+from archimedes.modeler import ManifoldModeler
+from archimedes.planner import plan_assembly
+
+ACTIONS = ["header", "locations", "begin", "end", "place", "insert", "onsert", "multi-insert",
+           "multi-onsert", "weld", "join", "tool_change", "vision", "invert"]
+
+
+@pytest.fixture(scope="module")
+def compiled(tmp_path_factory):
+    asm = load_assembly("pattern_wheel")
+    params = load_params()
+    plan = plan_assembly(asm, params, budget=20)["plan"]
+    out = tmp_path_factory.mktemp("wheel")
+    result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params,
+                          ["vplus", "rapid", "sim", "pert"], out)
+    return asm, plan, out, result
+
+
+def test_the_pattern_wheel_compiles_to_every_target(compiled):
+    asm, plan, out, result = compiled
+    assert set(result["targets"]) == {"vplus", "rapid", "sim", "pert"}
+    for files in result["targets"].values():
+        for f in files:
+            assert (out / f).stat().st_size > 0 if not str(f).startswith("/") else __import__("os").path.getsize(f) > 0
+
+
+def test_generated_programs_pass_the_syntax_check(compiled):
+    _, _, out, _ = compiled
+    errors, vlocs = check_vplus((out / "pattern_wheel.v2").read_text())
+    assert errors == [] and len(vlocs) > 20
+    errors, rlocs = check_rapid((out / "pattern_wheel.mod").read_text())
+    assert errors == [] and set(n.replace(".", "_") for n in vlocs) == set(rlocs)
+
+
+def test_the_syntax_check_can_fail():
+    bad = ".PROGRAM x()\n    MOVES nowhere\n    FLY away\n"
+    errors, _ = check_vplus(bad)
+    assert any("used before it is set" in e for e in errors)
+    assert any("not in the V+ subset: FLY away" in e for e in errors)
+    assert any("no .END" in e for e in errors)
+    errors, _ = check_rapid("MODULE m\nPROC main()\n    MoveL p1, v100, fine, tool0;\nENDPROC\n")
+    assert any("robtarget 'p1'" in e for e in errors) and any("not closed" in e for e in errors)
+
+
+def test_every_location_is_reachable_by_the_robot(compiled):
+    _, _, out, result = compiled
+    comp = result["compilation"]
+    robot, tcp = comp.robot, comp.tcp
+    for text, check, target in ((out / "pattern_wheel.v2", check_vplus, "vplus"),
+                                (out / "pattern_wheel.mod", check_rapid, "rapid")):
+        _, locs = check(text.read_text())
+        tools = comp.location_tools[target]
+        for name, values in locs.items():
+            x, y, z = values[:3]
+            t = tcp.get(tools.get(name) or "", 0.0)
+            assert robot.reaches(x, y, z, 0.0, t), (target, name, values)
+
+
+def test_the_v_plus_program_reads_like_a_programmers(compiled):
+    _, plan, out, _ = compiled
+    text = (out / "pattern_wheel.v2").read_text()
+    lines = text.splitlines()
+    assert lines[0] == ".PROGRAM pattern_wheel()"
+    assert "assembly pattern_wheel" in lines[1] and "archimedes.plan/1" in lines[1]
+    for s in plan["steps"]:
+        assert f"; --- step {s['index'] + 1}: {s['operator']}" in text
+    # every location set is used by a motion, and nothing is repeated idly
+    _, locs = check_vplus(text)
+    for name in locs:
+        assert f"APPRO {name}," in text or f"MOVES {name}" in text, name
+    assert "\n\n\n" not in text
+    assert "VLOCATE" in text and "CALL vis.correct(fit_base_disk[,], pick.base_disk)" in text
+    assert "REACTI 1001" in text and "TOOL TRANS(0, 0, 160, 0, 0, 0)" in text
+
+
+def test_pert_outputs_agree_with_the_plan(compiled):
+    _, plan, out, _ = compiled
+    data = _json.loads((out / "pert" / "schedule.json").read_text())
+    rows = {r["step"]: r for r in data["steps"]}
+    for u, v in plan["parallel"]:
+        assert rows[v]["earliest_start"] >= rows[u]["earliest_finish"] - 1e-9
+    path = data["critical_path"]
+    assert sum(rows[i]["duration_s"] for i in path) == pytest.approx(data["makespan_s"])
+    assert all(rows[i]["slack"] == 0 for i in path)
+    assert data["parts_needed_by_s"]["base_disk"] == 0.0
+    assert (out / "pert" / "gantt.mmd").read_text().startswith("gantt")
+    assert (out / "pert" / "gantt.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):
+    _, _, out, result = compiled
+    layout = result["compilation"].layout
+    tray = load_workcell().data["tray"]
+    slots = list(layout.slots.values())
+    for i, a in enumerate(slots):
+        assert tray["corner"][0] - 1e-6 <= a.center[0] - a.radius
+        assert a.center[1] + a.radius <= tray["corner"][1] + tray["size"][1] + 1e-6
+        for b in slots[i + 1:]:
+            assert np.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) >= a.radius + b.radius
+    # parts used first are nearest the station
+    order = result["compilation"].order
+    assert order[0] == "base_disk"
+    assert (out / "layout.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_grasps_need_no_regrasp_and_use_the_planned_tools(compiled):
+    _, _, _, result = compiled
+    grasps = result["compilation"].grasps
+    assert not any(g.regrasp for g in grasps.values())
+    assert grasps["base_disk"].tool == "vacuum" and grasps["pin_1"].tool == "gripper"
+    assert grasps["pin_1"].kit_hole            # slender pins wait in kit holes (paper §VI)
+
+
+def test_compiling_is_deterministic(compiled, tmp_path):
+    asm, plan, out, _ = compiled
+    params = load_params()
+    compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params, ["vplus", "rapid", "sim"], tmp_path)
+    for name in ("pattern_wheel.v2", "pattern_wheel.mod", "pattern_wheel.sim"):
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes()
+
+
+def test_a_new_target_needs_only_a_folder(compiled, tmp_path):
+    asm, plan, _, _ = compiled
+    folder = tmp_path / "mytargets" / "listing"
+    folder.mkdir(parents=True)
+    (folder / "target.yaml").write_text("name: listing\nextension: txt\n")
+    for a in ACTIONS:
+        body = {"locations": "{{#locations}}at {{name}}\n{{/locations}}", "begin": "begin",
+                "header": "listing of {{assembly}}", "end": "end {{program}}"}.get(a, f"{a} {{{{index}}}}")
+        (folder / f"{a}.tmpl").write_text(body + "\n")
+    assert "listing" in registry([tmp_path / "mytargets"])
+    out = tmp_path / "out"
+    compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), load_params(), ["listing"], out,
+                 [tmp_path / "mytargets"])
+    text = (out / "pattern_wheel.txt").read_text()
+    assert text.startswith("listing of pattern_wheel") and "multi-insert 3" in text
+
+
+def test_a_skeleton_naming_an_unknown_field_is_refused():
+    from archimedes.errors import InputError
+
+    with pytest.raises(InputError, match="'{{colour}}'"):
+        render("MOVE {{colour}}", {"part": "x"})
+    assert render("{{#parts}}[{{part}}@{{x}}]{{/parts}}", {"x": 1, "parts": [{"part": "a"}, {"part": "b"}]}) == "[a@1][b@1]"
+
+
+def test_compile_and_run_commands(run_cli, tmp_path):
+    code, out, err = run_cli("run", "pattern_wheel", "--budget", "10", "--out", tmp_path / "run")
+    assert code == 0, err
+    summary = _json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert set(summary["targets"]) == {"vplus", "rapid", "sim", "pert"}
+    code, out, err = run_cli("compile", tmp_path / "run" / "plan.yaml", "--target", "rapid", "--out", tmp_path / "c")
+    assert code == 0, err and (tmp_path / "c" / "pattern_wheel.mod").exists()
+    code, _, err = run_cli("compile", tmp_path / "run" / "plan.yaml", "--target", "vpls", "--out", tmp_path / "d")
+    assert code == 2 and "did you mean 'vplus'" in err
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"schema": "archimedes.plan/1", "steps": []}')
+    code, _, err = run_cli("compile", bad, "--target", "vplus", "--out", tmp_path / "e")
+    assert code == 2 and "not a valid archimedes.plan/1 plan" in err
+
+
+def test_a_second_subassembly_is_built_where_the_first_freed_the_tray(tmp_path):
+    asm = load_assembly("two_handed")
+    params = load_params()
+    plan = plan_assembly(asm, params, budget=5)["plan"]
+    result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params, ["vplus"], tmp_path)
+    comp = result["compilation"]
+    _, locs = check_vplus((tmp_path / "two_handed.v2").read_text())
+    station = load_workcell().station
+    built = np.array(locs["place.pin_b"][:2])
+    assert np.linalg.norm(built - station[:2]) > 100            # not on the main station
+    reclaimed = comp.layout.freed[0]
+    assert reclaimed["from"] == ["channel_a", "pin_a"] and reclaimed["free_radius"] >= reclaimed["needed_radius"]
+    assert locs["pick.sub_pin_b"][:3] == locs["place.pin_b"][:3]   # the join picks it there
+    text = (tmp_path / "two_handed.v2").read_text()
+    assert "turn the partial assembly" in text and "join channel_b, pin_b onto channel_a, pin_a" in text

@@ -122,8 +122,11 @@ def _explanations(evaluation, first: int, last: int) -> list[str]:
 
 
 def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
-    """Which steps must precede which: step i before step j when an item of i precedes
-    an item of j in the order (transitively); the transitive reduction of that."""
+    """Which steps must precede which, so that steps with no path between them may run
+    at the same time. Step i comes before step j (i < j) when an item of i precedes an
+    item of j in the geometric order, when j builds on parts that i placed (its base), or
+    when either is a weld (the rules place welds between the steps around them: pins
+    before, covering parts after). The transitive reduction of that."""
     closure = nx.transitive_closure_dag(items_order) if nx.is_directed_acyclic_graph(items_order) else items_order
     owner = {}
     for s in steps:
@@ -135,6 +138,15 @@ def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
         if u in owner and v in owner and owner[u] != owner[v]:
             a, b = sorted((owner[u], owner[v]))
             g.add_edge(a, b)
+    placed_by = {p: s["index"] for s in steps for p in s["moving"]}
+    for s in steps:
+        for p in s["base"]:
+            if p in placed_by and placed_by[p] < s["index"]:
+                g.add_edge(placed_by[p], s["index"])
+        if s["operator"] == "weld":
+            for t in steps:
+                if t["index"] != s["index"]:
+                    g.add_edge(*sorted((t["index"], s["index"])))
     red = nx.transitive_reduction(g)
     return sorted([list(e) for e in red.edges])
 

@@ -137,7 +137,7 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     steps = []
     for plan in (base_plan, moving_plan):
         for s in plan["steps"]:
-            steps.append(dict(s, index=len(steps)))
+            steps.append(dict(s, index=len(steps), subassembly=plan["assembly"]))
     approach = [0.0 - x for x in direction]
     join = {
         "index": len(steps), "operator": "join", "moving": list(move), "base": list(stay),

@@ -1,0 +1,382 @@
+"""Compiling a generic plan for a workcell (paper §V).
+
+The compiler places the assembly at the station, gives every part a tray slot
+(workspace manager) and a grasp (grasp planner), precomputes the vision fits, and then
+expands each step into actions, adding the ones the plan leaves implicit: tool changes,
+vision calls, approach and depart moves, guarded moves, inversions. Each target turns
+the actions into its program through its skeletons.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..fileio import atomic_write
+from ..planner.plan import operator_seconds, validate
+from ..transforms import apply
+from .grasp import plan_grasp
+from .pert import parts_needed_by, schedule
+from .skeleton import registry
+from .vision import features_of, precompute
+from .workcell import Workcell
+from .workspace import layout_png, plan_layout
+
+CLEAR = 30.0          # mm above a pick or place for approach and depart
+VISION_CATEGORIES = {"cog", "disk", "housing", "cover", "plate"}   # pins sit in kit holes
+
+
+def _short(name: str, limit: int) -> str:
+    """``name`` cut to ``limit`` characters, kept unique by a checksum (stable across runs)."""
+    import zlib
+
+    return name if len(name) <= limit else name[: limit - 3] + format(zlib.crc32(name.encode()) % 997, "03d")
+
+
+def _loc_name(target, kind: str, part: str) -> str:
+    name = target.location_name.format(kind=kind, part=part)
+    limit = 15 if target.name == "vplus" else 32     # V+ names have at most 15 characters
+    return _short(name.replace("-", "_"), limit)
+
+
+class Compilation:
+    """Everything the targets share: the cell layout, the grasps, the world poses."""
+
+    def __init__(self, plan: dict, asm, modeler, cell: Workcell, params: dict):
+        validate(plan, "plan")
+        missing = sorted({p for s in plan["steps"] for p in s["moving"] + s["base"]} - set(asm.names))
+        if missing:
+            raise InputError(f"the plan names part '{missing[0]}', which the assembly does not have", "plan")
+        self.plan, self.asm, self.modeler, self.cell, self.params = plan, asm, modeler, cell, params
+        self.robot = cell.robot
+        self.tcp = {t: cell.tcp(t) for t in cell.tools}
+        self.station = cell.station
+        self.world = {}          # part -> 4x4 cell_from_design at its step
+        order, up_of = [], {}
+        for s in plan["steps"]:
+            rot = np.array(s["orientation"]["rotation"], float)
+            for p in s["moving"]:
+                order.append(p)
+                up_of[p] = tuple(s["orientation"]["up"])
+        for p in asm.names:
+            if p not in up_of:                       # the base part, never moved onto anything
+                up_of[p] = tuple(plan["orientation"]["up"])
+                order.insert(0, p)
+        self.order = list(dict.fromkeys(order))
+        self.up = up_of
+        radius = {p: modeler.properties(p).sphere_radius for p in asm.names}
+        from ..expert.evaluate import shape_signature
+
+        groups = [c["parts"] for c in plan["subassemblies"]["children"]] if "split" in plan.get("search", {}) else None
+        self.layout = plan_layout(self.order, radius, up_of, cell.data["tray"], self.station, groups,
+                                  {p: shape_signature(asm.parts[p]) for p in asm.names})
+        # each subassembly is built at its own station: the first at the main one, later
+        # ones where the workspace manager reclaimed room
+        self.station_of: dict[str, np.ndarray] = {}
+        subs = list(dict.fromkeys(s["subassembly"] for s in plan["steps"] if s["operator"] != "join"))
+        for i, name in enumerate(subs):
+            key = "main" if i == 0 else f"sub_{i}"
+            self.station_of[name] = np.array(self.layout.stations.get(key, self.station), float)
+        self.part_sub = {p: s["subassembly"] for s in plan["steps"] if s["operator"] != "join" for p in s["moving"]}
+        # where the assembly stands: its lowest point (in each orientation) on the station
+        self._frames = {}
+        self.grasps, self.fits, self.locations, self.location_tools = {}, {}, {}, {}
+        tools = self.params["tools"]
+        from ..planner.plan import tool_for
+
+        for p in self.order:
+            part = asm.parts[p]
+            pick = self._pick(p)
+            place = self._place(p)
+            self.grasps[p] = plan_grasp(part, up_of[p], modeler, self.robot, self.tcp, pick, place,
+                                        tools, prefer=tool_for(asm, p, params))
+            if part.category in VISION_CATEGORIES:
+                self.fits[p] = precompute(p, features_of(part))
+
+    def frame(self, up: tuple, station=None) -> np.ndarray:
+        """cell_from_design for the assembly standing with ``up`` up on ``station``."""
+        station = self.station if station is None else np.asarray(station, float)
+        key = (up, tuple(station))
+        if key not in self._frames:
+            s = next(st for st in self.plan["steps"] if tuple(st["orientation"]["up"]) == up) \
+                if any(tuple(st["orientation"]["up"]) == up for st in self.plan["steps"]) else None
+            rot = np.array(s["orientation"]["rotation"] if s else self.plan["orientation"]["rotation"], float)
+            verts = np.concatenate([p.design_vertices for p in self.asm.parts.values()]) @ rot.T
+            lift = sum(self._fixture_height(f) for f in self.plan["fixtures"] if tuple(f["up"]) == up)
+            centre = np.array([(verts[:, 0].min() + verts[:, 0].max()) / 2,
+                               (verts[:, 1].min() + verts[:, 1].max()) / 2, verts[:, 2].min() - lift])
+            m = np.eye(4)
+            m[:3, :3] = rot
+            m[:3, 3] = station - centre
+            self._frames[key] = m
+        return self._frames[key]
+
+    def _fixture_height(self, f: dict) -> float:
+        return max(f["pockets"].values(), default=0.0) + 2.0 if f["kind"] == "nest" else 0.0
+
+    def _top(self, p, frame) -> np.ndarray:
+        v = apply(frame, self.asm.parts[p].design_vertices)
+        top = v[:, 2].max()
+        xy = v[v[:, 2] >= top - 1e-6][:, :2].mean(axis=0)
+        return np.array([xy[0], xy[1], top])
+
+    def _place(self, p) -> np.ndarray:
+        return self._top(p, self.frame(self.up[p], self.station_of.get(self.part_sub.get(p), self.station)))
+
+    def _pick(self, p) -> np.ndarray:
+        slot = self.layout.slots[p]
+        u = np.array(self.up[p])
+        height = float(np.ptp(self.asm.parts[p].design_vertices @ u))
+        return np.array([slot.center[0], slot.center[1], slot.center[2] + height])
+
+    # --- actions ----------------------------------------------------------------------
+    def actions(self, target) -> list[dict]:
+        plan = self.plan
+        locs: dict[str, tuple] = {}
+
+        def loc(kind, part, xyz, yaw=0.0, tool=None):
+            name = _loc_name(target, kind, part)
+            locs[name] = tuple(round(float(c), 3) + 0.0 for c in (*xyz[:3], yaw))
+            tool_of[name] = tool
+            return name
+
+        tool_of: dict[str, str | None] = {}
+
+        w = self.cell.data
+        tools = self.cell.tools
+        out = [{"action": "header", "program": _short(self.asm.name, 15 if target.name == "vplus" else 32),
+                "assembly": self.asm.name, "plan_version": plan["schema"], "source": Path(plan.get("source", "")).name,
+                "steps": len(plan["steps"]), "speed": 50, "fixtures": ", ".join(f["name"] for f in plan["fixtures"]) or "none",
+                "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools]}]
+        body, tool, orientation = [], None, tuple(plan["steps"][0]["orientation"]["up"]) if plan["steps"] else (0, 0, 1)
+        rack = np.array(w["tool_changer"]["rack"], float)
+        names = list(tools)
+        for s in plan["steps"]:
+            up = tuple(s["orientation"]["up"])
+            if up != orientation:
+                body.append({"action": "invert", "index": s["index"] + 1, "up": " ".join(f"{x:g}" for x in up),
+                             "flip_io": w.get("flipper", {}).get("io", 7),
+                             "flipper": loc("flip", f"s{s['index']}", w.get("flipper", {}).get("position", self.station))})
+                orientation = up
+            need = "welder" if s["operator"] == "weld" else self.grasps[s["moving"][0]].tool
+            if need != tool:
+                body.append({"action": "tool_change", "index": s["index"] + 1, "from_tool": tool or "none", "to_tool": need,
+                             "rack": loc("rack", need, rack + [names.index(need) * w["tool_changer"]["spacing"], 0, 60]),
+                             "lock_io": w["tool_changer"]["lock_io"], "tcp": f"{self.tcp[need]:g}"})
+                tool = need
+            if s["operator"] == "weld":
+                frame = self.frame(up)
+                spots = [{"spot": loc("ws", f"{s['weld']['name']}_{i + 1}", apply(frame, np.array([pt]))[0],
+                                      tool="welder"),
+                          "n": i + 1} for i, pt in enumerate(s["weld"]["surfaces"])]
+                body.append({"action": "weld", "index": s["index"] + 1, "weld": s["weld"]["name"],
+                             "parts": " + ".join(s["base"]), "spots": spots, "clear": CLEAR,
+                             "fire_io": tools["welder"].get("io_fire", 5), "dwell": 0.4,
+                             "tool": "t_welder"})
+                continue
+            if s["operator"] == "join":
+                body.append(self._join(target, s, loc))
+                continue
+            body += self._part_moves(target, s["operator"], s["index"], s["moving"], s["base"], loc, tool)
+        out.append({"action": "locations", "locations": [
+            {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
+             "q": _quat_down(yaw)} for n, (x, y, z, yaw) in locs.items()]})
+        fits = [{"part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32), "n": 2 * len(f.nominal),
+                 "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
+                           for r in range(4) for k in range(f.matrix.shape[1])],
+                 "size": f.matrix.size, "flat": ",".join(f"{v:.9g}" for v in f.matrix.reshape(-1)),
+                 "ox": f"{f.origin[0]:.4f}", "oy": f"{f.origin[1]:.4f}"} for p, f in self.fits.items()]
+        out.append({"action": "begin", "fits": fits})
+        out += body
+        out.append({"action": "end", "program": out[0]["program"], "fits": fits})
+        self.locations[target.name] = locs
+        self.location_tools[target.name] = tool_of
+        return out
+
+    def _join(self, target, s, loc) -> dict:
+        """Bring the built subassembly from its station onto the base, along the join."""
+        moving = s["moving"]
+        built_at = self.station_of.get(self.part_sub.get(moving[0]), self.station)
+        built_up = tuple(self.up[moving[0]])
+        lead = max(moving, key=lambda p: float(self.asm.parts[p].design_vertices[:, 2].max()))
+        g = self.grasps[lead]
+        pick = self._top(lead, self.frame(built_up, built_at)) - [0, 0, g.grip_depth]
+        place = self._top(lead, self.frame(tuple(s["orientation"]["up"]))) - [0, 0, g.grip_depth]
+        t = self.cell.tools[g.tool]
+        return {"action": "join", "index": s["index"] + 1, "moving": ", ".join(moving),
+                "base": ", ".join(s["base"]), "part": lead,
+                "pick": loc("pick", "sub_" + lead, pick, tool=g.tool),
+                "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR,
+                "grip_io": t.get("io_close", t.get("io_on", 1)), "release_io": t.get("io_open", t.get("io_off", 2)),
+                "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
+                "tool": f"t_{g.tool}"}
+
+    def _part_moves(self, target, operator, index, parts, base, loc, tool) -> list[dict]:
+        out = []
+        items = []
+        for p in parts:
+            g = self.grasps[p]
+            pick = self._pick(p) - [0, 0, g.grip_depth]
+            place = self._place(p) - [0, 0, g.grip_depth]
+            if p in self.fits:
+                out.append({"action": "vision", "index": index + 1 if index >= 0 else 0, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
+                            "pick": loc("pick", p, pick, tool=g.tool)})
+            items.append({"part": p, "pick": loc("pick", p, pick, tool=g.tool),
+                          "place": loc("place", p, place, tool=g.tool)})
+        t = self.cell.tools[self.grasps[parts[0]].tool]
+        grip = t.get("io_close", t.get("io_on", 1))
+        release = t.get("io_open", t.get("io_off", 2))
+        kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
+        step = {"action": kind, "index": index + 1 if index >= 0 else 0, "parts": items, "part": parts[0],
+                "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
+                "clear": CLEAR, "grip_io": grip, "release_io": release,
+                "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
+                "search_speed": self.cell.data["force_sensor"]["search_speed_mm_s"],
+                "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}
+        out.append(step)
+        return out
+
+
+def _quat_down(yaw_deg: float) -> str:
+    """Quaternion (w, x, y, z) of a tool pointing down (180 deg about x), turned by yaw."""
+    h = np.radians(yaw_deg) / 2
+    # q = qz(yaw) * qx(pi)
+    w, x, y, z = 0.0, np.cos(h), np.sin(h), 0.0
+    return f"{w:.6f},{x:.6f},{y:.6f},{z:.6f}"
+
+
+def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_names, out_dir,
+                 extra_target_dirs=()) -> dict:
+    """Compile ``plan`` for each named target into ``out_dir``; returns a summary."""
+    reg = registry(extra_target_dirs)
+    for name in target_names:
+        if name not in reg:
+            import difflib
+
+            near = difflib.get_close_matches(name, sorted(reg), n=1)
+            raise InputError(f"unknown target '{name}'" + (f" (did you mean '{near[0]}'?)" if near else
+                             f" (targets: {', '.join(sorted(reg))})"), "--target")
+    comp = Compilation(plan, asm, modeler, cell, params)
+    out_dir = Path(out_dir)
+    written = {}
+    for name in target_names:
+        target = reg[name]
+        if target.generator == "pert":
+            written[name] = write_pert(plan, params, out_dir / name)
+            continue
+        lines = list(target.generate(comp.actions(target)))
+        path = out_dir / f"{comp.asm.name}.{target.extension}"
+        atomic_write(path, "\n".join(lines) + "\n")
+        written[name] = [str(path)]
+    layout = out_dir / "layout.json"
+    atomic_write(layout, json.dumps({"layout": comp.layout.to_data(),
+                                     "grasps": {p: g.to_data() for p, g in comp.grasps.items()},
+                                     "vision": {p: f.to_data() for p, f in comp.fits.items()},
+                                     "locations": {t: {n: list(v) for n, v in locs.items()}
+                                                   for t, locs in comp.locations.items()}},
+                                    indent=2, sort_keys=True) + "\n")
+    names = {p: p for p in asm.names}
+    atomic_write(out_dir / "layout.png", layout_png(comp.layout, names, comp.robot.link_1 + comp.robot.link_2,
+                                                    comp.robot.base, f"{asm.name}: workspace layout"))
+    return {"targets": written, "layout": [str(layout), str(out_dir / "layout.png")], "compilation": comp}
+
+
+def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
+    """The production-planning target: schedule, critical path, when each part is needed."""
+    import csv
+    import io
+
+    durations = {s["index"]: operator_seconds(
+        {"kind": s["operator"] if s["operator"] != "join" else "place", "parts": s["moving"] or s["base"],
+         "surfaces": (s["weld"] or {}).get("surfaces", ())}, params) for s in plan["steps"]}
+    sched = schedule(durations, plan["parallel"])
+    needed = parts_needed_by(plan["steps"], sched)
+    rows = []
+    for s in plan["steps"]:
+        i = s["index"]
+        rows.append({"step": i, "operator": s["operator"], "parts": " ".join(s["moving"] or s["base"]),
+                     "duration_s": durations[i], "earliest_start": sched.earliest_start[i],
+                     "earliest_finish": sched.earliest_finish[i], "latest_start": sched.latest_start[i],
+                     "latest_finish": sched.latest_finish[i], "slack": round(sched.slack(i), 6),
+                     "critical": i in sched.critical_path})
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["step"], lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    files = {"schedule.csv": buf.getvalue(),
+             "schedule.json": json.dumps({"makespan_s": sched.makespan, "critical_path": sched.critical_path,
+                                          "steps": rows, "parts_needed_by_s": needed}, indent=2, sort_keys=True) + "\n"}
+    mermaid = ["gantt", f"    title {plan['assembly']}: assembly schedule", "    dateFormat X", "    axisFormat %s"]
+    for r in rows:
+        tag = "crit, " if r["critical"] else ""
+        mermaid.append(f"    step {r['step']} {r['operator']} : {tag}s{r['step']}, {r['earliest_start']:g}, {r['duration_s']:g}s")
+    files["gantt.mmd"] = "\n".join(mermaid) + "\n"
+    out = []
+    for name, text in files.items():
+        atomic_write(out_dir / name, text)
+        out.append(str(out_dir / name))
+    atomic_write(out_dir / "gantt.png", _gantt_png(plan, rows, sched))
+    atomic_write(out_dir / "pert.png", _network_png(plan, rows, sched))
+    return out + [str(out_dir / "gantt.png"), str(out_dir / "pert.png")]
+
+
+def _gantt_png(plan, rows, sched) -> bytes:
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.5), dpi=100)
+    for k, r in enumerate(rows):
+        ax.barh(k, r["duration_s"], left=r["earliest_start"], color="#c0392b" if r["critical"] else "#5d8aa8")
+        if r["slack"] > 0:
+            ax.barh(k, r["slack"], left=r["earliest_finish"], color="none", edgecolor="#999", hatch="//")
+    ax.set_yticks(range(len(rows)), [f"{r['step']} {r['operator']} {r['parts'][:28]}" for r in rows], fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("time (s); red: critical path, hatched: slack")
+    ax.set_title(f"{plan['assembly']}: makespan {sched.makespan:g} s")
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def _network_png(plan, rows, sched) -> bytes:
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(r["step"] for r in rows)
+    g.add_edges_from(tuple(e) for e in plan["parallel"])
+    depth = {}
+    for n in nx.topological_sort(g):
+        depth[n] = 1 + max((depth[p] for p in g.predecessors(n)), default=-1)
+    pos = {}
+    for d in sorted(set(depth.values())):
+        col = sorted(n for n in g if depth[n] == d)
+        for k, n in enumerate(col):
+            pos[n] = (d, -k + (len(col) - 1) / 2)
+    fig, ax = plt.subplots(figsize=(max(6, 1.6 * (max(depth.values(), default=0) + 1)), 4), dpi=100)
+    crit = set(sched.critical_path)
+    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, edge_color=["#c0392b" if u in crit and v in crit else "#888"
+                                                                   for u, v in g.edges])
+    nx.draw_networkx_nodes(g, pos, ax=ax, node_color=["#c0392b" if n in crit else "#5d8aa8" for n in g], node_size=900)
+    labels = {r["step"]: f"{r['step']}\n{r['operator']}\n{r['duration_s']:g}s" for r in rows}
+    nx.draw_networkx_labels(g, pos, labels, ax=ax, font_size=6, font_color="white")
+    ax.set_title(f"{plan['assembly']}: PERT network (red: critical path)")
+    ax.set_axis_off()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()

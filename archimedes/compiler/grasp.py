@@ -1,0 +1,90 @@
+"""The grasp planner (paper §V): no regrasp, stable presentation, reach and dexterity.
+
+A SCARA turns a part only about the vertical, so a part must be presented in the tray
+with the axis that points up in the assembly already pointing up: that is the no-regrasp
+criterion. The presentation is ranked by its stability (the tilt that would tip it over
+on the tray); a part that would not stand that way waits in a kit hole. Each tool offers
+its grasps (the gripper across the part's top, the vacuum cup on its top face); a grasp
+is kept only if the robot reaches both the pick and the place with that tool, and the
+one with the best dexterity (Yoshikawa's measure, at the worse of the two ends) wins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..transforms import rotation_between
+
+
+@dataclass(frozen=True)
+class Grasp:
+    part: str
+    tool: str
+    up: tuple[float, float, float]          # design axis presented upwards
+    width: float                            # jaw opening (gripper) or cup face area (vacuum)
+    grip_depth: float                       # below the part's top, mm
+    stability_deg: float                    # tilt that tips the presented part over
+    kit_hole: bool                          # presented in a hole of the kit tray
+    dexterity: float
+    regrasp: bool = False
+
+    def to_data(self) -> dict:
+        return {"part": self.part, "tool": self.tool, "up": list(self.up), "width": round(self.width, 4),
+                "grip_depth": round(self.grip_depth, 4), "stability_deg": round(self.stability_deg, 3),
+                "kit_hole": self.kit_hole, "dexterity": round(self.dexterity, 1), "regrasp": self.regrasp}
+
+
+def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
+    """(tool, width or area, grip depth) for the grasps the part's top allows."""
+    u = np.asarray(up, float)
+    v = part.design_vertices
+    h = v @ u
+    top = h.max()
+    height = float(np.ptp(h))
+    out = []
+    g = tools["gripper"]
+    depth = min(0.3 * height, 5.0)
+    band = v[h >= top - depth - 1e-9]
+    r = rotation_between(u, (0.0, 0.0, 1.0))
+    across = band @ r.T
+    width = float(min(np.ptp(across[:, 0]), np.ptp(across[:, 1])))
+    if g["min_width_mm"] <= width <= g["max_width_mm"]:
+        out.append(("gripper", width, depth))
+    tris = v[part.faces]
+    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    area = 0.5 * np.linalg.norm(n, axis=1)
+    facing = (n @ u) / np.maximum(2 * area, 1e-30) > 0.999
+    at_top = np.all(np.abs(tris @ u - top) < 1e-6, axis=1)
+    flat = float(area[facing & at_top].sum())
+    if flat >= tools["vacuum"]["min_flat_area_mm2"]:
+        out.append(("vacuum", flat, 0.0))
+    return out
+
+
+def plan_grasp(part, up, modeler, robot, tcp: dict[str, float], pick, place, tools: dict,
+               prefer: str | None = None) -> Grasp:
+    """The grasp for one part presented with ``up`` upwards, picked at ``pick`` and placed
+    at ``place`` (cell frame, mm, positions of the part's top)."""
+    u = np.asarray(up, float)
+    poses = modeler.stable_poses(part.name)
+    pose = next((p for p in poses if np.dot(p.down, -u) > 0.999), None)
+    stability = pose.tip_angle_deg if pose is not None and pose.stable else 0.0
+    kit = stability < 20.0              # a tray hole holds what would not stand firmly
+    regrasp = pose is None and not kit
+    best = None
+    for tool, width, depth in candidates(part, up, tools):
+        t = tcp[tool]
+        ok = all(robot.reaches(x, y, z - depth, 0.0, t) for x, y, z in (pick, place))
+        if not ok:
+            continue
+        dex = min(robot.dexterity(pick[0], pick[1]), robot.dexterity(place[0], place[1]))
+        score = (tool == prefer, dex)
+        if best is None or score > best[0]:
+            best = (score, Grasp(part.name, tool, tuple(float(x) for x in up), width, depth,
+                                 stability, kit, dex, regrasp))
+    if best is None:
+        raise ValueError(f"no tool can grasp '{part.name}' presented with {tuple(up)} up, or the "
+                         "robot cannot reach its pick or its place")
+    return best[1]

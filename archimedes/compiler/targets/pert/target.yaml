@@ -1,0 +1,4 @@
+name: pert
+description: production planning - schedule, critical path, slack and when each part is needed
+extension: csv
+generator: pert

@@ -1,0 +1,5 @@
+name: rapid
+description: ABB RAPID for an IRB 910SC-class SCARA (robtargets, MoveL, SearchL guarded moves, I/O, vision)
+extension: mod
+comment: "!"
+location_name: "{kind}_{part}"

@@ -1,0 +1,5 @@
+name: sim
+description: the program the pybullet workcell executes (the modern counterpart of IGRIP GSL)
+extension: sim
+comment: "#"
+location_name: "{kind}_{part}"

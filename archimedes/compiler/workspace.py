@@ -1,0 +1,142 @@
+"""The workspace manager (paper §V): where each part waits for the robot.
+
+Parts get tray slots from their bounding spheres and order of use. The tray is filled in
+rows from the side nearest the assembly station, in the order the plan uses the parts,
+so early parts are close (less arm motion) and each row is packed tight (less
+fragmentation); identical parts used together share a row. When every part of a
+subassembly has been used, its slots are freed, and a later subassembly is built in the
+largest freed area that holds its bounding sphere. Every part's orientation (its
+presentation up axis and yaw) is kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class Slot:
+    part: str
+    center: tuple[float, float, float]      # cell frame, mm (z: the tray top)
+    radius: float
+    up: tuple[float, float, float]           # design-frame axis presented upwards
+    yaw_deg: float = 0.0
+
+    def to_data(self) -> dict:
+        return {"part": self.part, "center": [round(c, 4) for c in self.center],
+                "radius": round(self.radius, 4), "up": list(self.up), "yaw_deg": round(self.yaw_deg, 4)}
+
+
+@dataclass
+class Layout:
+    slots: dict[str, Slot]
+    stations: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    freed: list[dict] = field(default_factory=list)
+
+    def to_data(self) -> dict:
+        return {"slots": [s.to_data() for s in self.slots.values()],
+                "stations": {k: [round(c, 4) for c in v] for k, v in self.stations.items()},
+                "reclaimed": self.freed}
+
+
+def plan_layout(order_of_use: list[str], radius: dict[str, float], up: dict[str, tuple],
+                tray: dict, station, groups: list[list[str]] | None = None,
+                signature: dict[str, str] | None = None) -> Layout:
+    """Tray slots for the parts, in their order of use (see the module docstring).
+
+    ``groups`` lists the parts of each subassembly built in turn; the second and later
+    are built at a station reclaimed from the slots the earlier ones freed.
+    """
+    corner = np.array(tray["corner"], float)
+    size = np.array(tray["size"], float)
+    gap = float(tray.get("spacing", 5.0))
+    station = np.array(station, float)
+    # fill along the tray edge nearest the station first
+    near_x = corner[0] if abs(station[0] - corner[0]) <= abs(station[0] - corner[0] - size[0]) else corner[0] + size[0]
+    step_x = 1.0 if near_x == corner[0] else -1.0
+    slots: dict[str, Slot] = {}
+    row_x, row_width, y = near_x, 0.0, corner[1]
+    top = corner[1] + size[1]
+    sig = signature or {}
+    # runs of identical parts used one after the other
+    runs: list[list[str]] = []
+    for p in order_of_use:
+        if runs and sig.get(p) is not None and sig.get(p) == sig.get(runs[-1][-1]):
+            runs[-1].append(p)
+        else:
+            runs.append([p])
+    for run in runs:
+        length = sum(2 * (radius[p] + gap / 2) for p in run)
+        if y > corner[1] and y + length > top + 1e-9 and length <= size[1] + 1e-9:
+            row_x += step_x * row_width           # a run that fits a row whole gets one
+            row_width, y = 0.0, corner[1]
+        for p in run:
+            r = radius[p] + gap / 2
+            if y + 2 * r > top + 1e-9:
+                row_x += step_x * row_width
+                row_width, y = 0.0, corner[1]
+            if abs(row_x + step_x * 2 * r - near_x) > size[0] + 1e-9:
+                raise ValueError(f"the tray ({size[0]:g} x {size[1]:g} mm) is too small for the parts; "
+                                 f"'{p}' does not fit")
+            cx = row_x + step_x * r
+            slots[p] = Slot(p, (float(cx), float(y + r), float(corner[2])), float(radius[p]), tuple(up[p]))
+            y += 2 * r
+            row_width = max(row_width, 2 * r)
+    layout = Layout(slots, {"main": tuple(float(c) for c in station)})
+    for i, group in enumerate((groups or [])[1:], start=1):
+        done = [p for g in groups[:i] for p in g if p in slots]
+        layout.stations[f"sub_{i}"] = _reclaim(layout, done, group, radius)
+    return layout
+
+
+def _reclaim(layout: Layout, freed_parts: list[str], group: list[str], radius: dict[str, float]):
+    """A station for a subassembly in the area its predecessors' parts freed: the freed
+    slots' centroid, if the subassembly's bounding circle fits among them."""
+    if not freed_parts:
+        return layout.stations["main"]
+    pts = np.array([layout.slots[p].center for p in freed_parts])
+    rad = np.array([layout.slots[p].radius for p in freed_parts])
+    centre = pts.mean(axis=0)
+    reach = float(np.max(np.linalg.norm(pts[:, :2] - centre[:2], axis=1) + rad))
+    need = float(max(radius[p] for p in group))
+    layout.freed.append({"for": group, "from": freed_parts, "center": centre.round(4).tolist(),
+                         "free_radius": round(reach, 4), "needed_radius": round(need, 4)})
+    return tuple(float(c) for c in centre)
+
+
+def layout_png(layout: Layout, names: dict[str, str], reach: float, base, title: str) -> bytes:
+    """A top view of the cell: the robot's reach, the station(s) and the tray slots."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+
+    fig, ax = plt.subplots(figsize=(9, 7), dpi=100)
+    ax.add_patch(Circle(base[:2], reach, fill=False, ls="--", ec="#888"))
+    ax.annotate("reach", (base[0] + reach * 0.7, base[1] + reach * 0.72), color="#666")
+    ax.plot([base[0]], [base[1]], "ks")
+    ax.annotate("robot", (base[0], base[1] - 40), ha="center")
+    for name, pos in layout.stations.items():
+        ax.plot([pos[0]], [pos[1]], "r^", ms=10)
+        ax.annotate(f"station {name}", (pos[0], pos[1] + 15), ha="center", color="r")
+    for s in layout.slots.values():
+        ax.add_patch(Circle(s.center[:2], s.radius, fc="#e8c26a", ec="#7a5a10"))
+        ax.annotate(names.get(s.part, s.part), s.center[:2], ha="center", va="center", fontsize=7)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    pts = np.array([s.center[:2] for s in layout.slots.values()] + [list(base[:2])])
+    lo, hi = pts.min(axis=0) - 60, pts.max(axis=0) + 60
+    ax.set_xlim(min(lo[0], base[0] - 60), max(hi[0], max(p[0] for p in layout.stations.values()) + 60))
+    ax.set_ylim(min(lo[1], base[1] - 80), max(hi[1], max(p[1] for p in layout.stations.values()) + 60))
+    ax.set_xlabel("x (mm, cell frame)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(title)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
