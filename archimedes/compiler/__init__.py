@@ -1,2 +1,12 @@
-"""Stage 5 (in progress): the retargetable compiler. So far its computational cores:
-the workcell and SCARA kinematics, the precomputed vision fit and the PERT schedule."""
+"""Stage 5: the retargetable compiler (paper §V).
+
+``compile_plan(plan, assembly, modeler, workcell, params, targets, out_dir)`` lays out the
+workspace, plans grasps and vision fits, expands the plan into actions and each target's
+skeletons into its program (``targets/<name>/``), or the PERT schedule.
+"""
+
+from .compile import compile_plan
+from .skeleton import Target, registry, render
+from .workcell import Scara, Workcell, load_workcell
+
+__all__ = ["Scara", "Target", "Workcell", "compile_plan", "load_workcell", "registry", "render"]
