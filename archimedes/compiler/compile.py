@@ -163,8 +163,11 @@ class Compilation:
                 orientation = up
             need = "welder" if s["operator"] == "weld" else self.grasps[s["moving"][0]].tool
             if need != tool:
+                def slot(t):
+                    return loc("rack", t, rack + [names.index(t) * w["tool_changer"]["spacing"], 0, 60])
+
                 body.append({"action": "tool_change", "index": s["index"] + 1, "from_tool": tool or "none", "to_tool": need,
-                             "rack": loc("rack", need, rack + [names.index(need) * w["tool_changer"]["spacing"], 0, 60]),
+                             "drop": [{"slot": slot(tool)}] if tool else [], "rack": slot(need),
                              "lock_io": w["tool_changer"]["lock_io"], "tcp": f"{self.tcp[need]:g}"})
                 tool = need
             if s["operator"] == "weld":
