@@ -18,6 +18,7 @@ from ..errors import InputError
 from ..fileio import atomic_write
 from ..planner.plan import operator_seconds, validate
 from ..transforms import apply
+from ..viz.figures import png_bytes, pyplot
 from .grasp import plan_grasp
 from .pert import parts_needed_by, schedule
 from .skeleton import registry
@@ -327,13 +328,7 @@ def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
 
 
 def _gantt_png(plan, rows, sched) -> bytes:
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.5), dpi=100)
     for k, r in enumerate(rows):
         ax.barh(k, r["duration_s"], left=r["earliest_start"], color="#c0392b" if r["critical"] else "#5d8aa8")
@@ -344,21 +339,13 @@ def _gantt_png(plan, rows, sched) -> bytes:
     ax.set_xlabel("time (s); red: critical path, hatched: slack")
     ax.set_title(f"{plan['assembly']}: makespan {sched.makespan:g} s")
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig)
 
 
 def _network_png(plan, rows, sched) -> bytes:
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
     import networkx as nx
 
+    plt = pyplot()
     g = nx.DiGraph()
     g.add_nodes_from(r["step"] for r in rows)
     g.add_edges_from(tuple(e) for e in plan["parallel"])
@@ -379,7 +366,4 @@ def _network_png(plan, rows, sched) -> bytes:
     nx.draw_networkx_labels(g, pos, labels, ax=ax, font_size=6, font_color="white")
     ax.set_title(f"{plan['assembly']}: PERT network (red: critical path)")
     ax.set_axis_off()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig)

@@ -108,14 +108,11 @@ def _reclaim(layout: Layout, freed_parts: list[str], group: list[str], radius: d
 
 def layout_png(layout: Layout, names: dict[str, str], reach: float, base, title: str) -> bytes:
     """A top view of the cell: the robot's reach, the station(s) and the tray slots."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
+    from ..viz.figures import png_bytes, pyplot
+
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(9, 7), dpi=100)
     ax.add_patch(Circle(base[:2], reach, fill=False, ls="--", ec="#888"))
     ax.annotate("reach", (base[0] + reach * 0.7, base[1] + reach * 0.72), color="#666")
@@ -136,7 +133,4 @@ def layout_png(layout: Layout, names: dict[str, str], reach: float, base, title:
     ax.set_xlabel("x (mm, cell frame)")
     ax.set_ylabel("y (mm)")
     ax.set_title(title)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig)

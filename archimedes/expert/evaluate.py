@@ -21,7 +21,7 @@ import numpy as np
 from ..constants import tol
 from ..errors import InputError
 from ..model.assembly import Assembly
-from ..relations.analysis import Relations, direction_name
+from ..relations.analysis import Relations
 from ..resources import knowledge
 from ..knowledge_base.facts import (AlignedHoles, BelowSupport, BlockedAlong, Column, Contact,
                                     Dimensions, Entry, Fit, Infeasible, Operator, Orientation,
@@ -437,7 +437,3 @@ def _plain(fact) -> dict:
            if getattr(f, "default", None) is not None}
     out.update({k: v for k, v in fact.as_dict().items() if not str(k).startswith("__")})
     return out
-
-
-def name_of(d) -> str:
-    return direction_name(d)

@@ -5,13 +5,13 @@ Everything is CPU-only and deterministic: the same scene gives the same PNG byte
 
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..modeler.geometry import face_normals, triangles
 from ..optional import pybullet, quiet_stdout
+from .figures import png_bytes, pyplot
 
 
 @dataclass
@@ -85,11 +85,7 @@ def render_rgb(bodies: list[Body], width=1200, height=900, azimuth_deg=-50.0, el
 def labelled_png(bodies: list[Body], title: str, subtitle: str = "", width=1200, height=900,
                  azimuth_deg=-50.0, elevation_deg=28.0) -> bytes:
     """A PNG of the bodies with a title and a leader-line label on each labelled body."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     rgb, segment = render_rgb(bodies, width, height, azimuth_deg, elevation_deg)
     dpi = 100
     fig = plt.figure(figsize=(width / dpi, height / dpi), dpi=dpi)
@@ -126,7 +122,4 @@ def labelled_png(bodies: list[Body], title: str, subtitle: str = "", width=1200,
                 fontsize=9, color="#555", va="bottom")
     ax.set_xlim(0, width)
     ax.set_ylim(height, 0)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None})
-    plt.close(fig)
-    return buf.getvalue()
+    return png_bytes(fig, dpi=dpi)
