@@ -58,7 +58,6 @@ class Compilation:
         self.world = {}          # part -> 4x4 cell_from_design at its step
         order, up_of = [], {}
         for s in plan["steps"]:
-            rot = np.array(s["orientation"]["rotation"], float)
             for p in s["moving"]:
                 order.append(p)
                 up_of[p] = tuple(s["orientation"]["up"])
@@ -226,7 +225,7 @@ class Compilation:
             pick = self._pick(p) - [0, 0, g.grip_depth]
             place = self._place(p) - [0, 0, g.grip_depth]
             if p in self.fits:
-                out.append({"action": "vision", "index": index + 1 if index >= 0 else 0, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
+                out.append({"action": "vision", "index": index + 1, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
                             "pick": loc("pick", p, pick, tool=g.tool)})
             items.append({"part": p, "pick": loc("pick", p, pick, tool=g.tool),
                           "place": loc("place", p, place, tool=g.tool)})
@@ -234,7 +233,7 @@ class Compilation:
         grip = t.get("io_close", t.get("io_on", 1))
         release = t.get("io_open", t.get("io_off", 2))
         kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
-        step = {"action": kind, "index": index + 1 if index >= 0 else 0, "parts": items, "part": parts[0],
+        step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0],
                 "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
                 "clear": CLEAR, "grip_io": grip, "release_io": release,
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,

@@ -390,7 +390,7 @@ class Evaluator:
 
     def _loose(self, p, placed_parts, welded) -> bool:
         """A pin through the aligned holes of a weld not yet made."""
-        return any(p in pins and not w in welded for w, (_, pins) in self.aligned.items()) and \
+        return any(p in pins and w not in welded for w, (_, pins) in self.aligned.items()) and \
             self.asm.parts[p].category == "pin"
 
     def _weld_visibility(self, step, weld, placed_parts, up) -> WeldVisibility:
