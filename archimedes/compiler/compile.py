@@ -55,7 +55,6 @@ class Compilation:
         self.robot = cell.robot
         self.tcp = {t: cell.tcp(t) for t in cell.tools}
         self.station = cell.station
-        self.world = {}          # part -> 4x4 cell_from_design at its step
         order, up_of = [], {}
         for s in plan["steps"]:
             for p in s["moving"]:
