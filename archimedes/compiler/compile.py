@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import atomic_write
-from ..planner.plan import operator_seconds, validate
+from ..planner.plan import operator_seconds, step_operator, validate
 from ..transforms import apply
 from ..viz.figures import png_bytes, pyplot
 from .grasp import plan_grasp
@@ -291,9 +291,7 @@ def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
     import csv
     import io
 
-    durations = {s["index"]: operator_seconds(
-        {"kind": s["operator"] if s["operator"] != "join" else "place", "parts": s["moving"] or s["base"],
-         "surfaces": (s["weld"] or {}).get("surfaces", ())}, params) for s in plan["steps"]}
+    durations = {s["index"]: operator_seconds(step_operator(s), params) for s in plan["steps"]}
     sched = schedule(durations, plan["parallel"])
     needed = parts_needed_by(plan["steps"], sched)
     rows = []

@@ -75,6 +75,14 @@ def operator_seconds(op: dict, params: dict) -> float:
     return d.get(kind, d["place"])
 
 
+def step_operator(step: dict) -> dict:
+    """A plan step as the operator record the cost model reads; a join of two
+    subassemblies costs as a placement of the moving one."""
+    return {"kind": "place" if step["operator"] == "join" else step["operator"],
+            "parts": step["moving"] or step["base"],
+            "surfaces": (step["weld"] or {}).get("surfaces", ())}
+
+
 def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None) -> dict:
     """The cost breakdown of a plan's operators (seconds, and weighted counts)."""
     w = params["planner"]

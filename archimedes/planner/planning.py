@@ -9,7 +9,7 @@ from ..expert.sequences import item_order
 from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
 from ..relations import analyze, direction_name
-from .plan import build_plan, estimate_ops, orientation_data, plan_cost
+from .plan import build_plan, estimate_ops, orientation_data, plan_cost, step_operator
 from .search import Controller, PlanningError
 
 
@@ -153,9 +153,7 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     parallel += [[i + n_base, j + n_base] for i, j in moving_plan["parallel"]]
     parallel += [[n_base - 1, join["index"]], [len(steps) - 2, join["index"]]]
     inversions = base_plan["cost"]["inversions"] + moving_plan["cost"]["inversions"] + (0 if up == "+z" else 1)
-    ops = [{"kind": s["operator"] if s["operator"] != "join" else "place", "parts": s["moving"] or s["base"],
-            "surfaces": (s["weld"] or {}).get("surfaces", ())} for s in steps]
-    cost = plan_cost(asm, ops, "+z", fixtures, params, inversions=inversions)
+    cost = plan_cost(asm, [step_operator(s) for s in steps], "+z", fixtures, params, inversions=inversions)
     cost.pop("tools")
     return {"plan": {
         "schema": base_plan["schema"], "assembly": asm.name, "source": asm.source, "units": "mm",
