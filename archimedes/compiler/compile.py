@@ -27,6 +27,7 @@ from .workcell import Workcell
 from .workspace import layout_png, plan_layout
 
 CLEAR = 30.0          # mm above a pick or place for approach and depart
+SEARCH_FROM = 3.0     # mm above a seat where a guarded move starts searching at low speed
 VISION_CATEGORIES = {"cog", "disk", "housing", "cover", "plate"}   # pins sit in kit holes
 
 
@@ -114,7 +115,12 @@ class Compilation:
         return self._frames[key]
 
     def _fixture_height(self, f: dict) -> float:
-        return max(f["pockets"].values(), default=0.0) + 2.0 if f["kind"] == "nest" else 0.0
+        """How far a fixture lifts the assembly's lowest point off the table: a nest
+        plate's deepest pocket is ``MARGIN`` deeper than the part in it, over a floor
+        ``FLOOR`` thick (found by the simulation: the disks landed 0.8 mm low)."""
+        from ..planner.fixtures import FLOOR, MARGIN
+
+        return MARGIN + FLOOR if f["kind"] == "nest" else 0.0
 
     def _top(self, p, frame) -> np.ndarray:
         v = apply(frame, self.asm.parts[p].design_vertices)
@@ -154,6 +160,8 @@ class Compilation:
         rack = np.array(w["tool_changer"]["rack"], float)
         names = list(tools)
         for s in plan["steps"]:
+            body.append({"action": "step", "index": s["index"] + 1, "operator": s["operator"],
+                         "items": " ".join(s["moving"] or s["base"])})
             up = tuple(s["orientation"]["up"])
             if up != orientation:
                 body.append({"action": "invert", "index": s["index"] + 1, "up": " ".join(f"{x:g}" for x in up),
@@ -185,6 +193,8 @@ class Compilation:
             body += self._part_moves(target, s["operator"], s["index"], s["moving"], s["base"], loc, tool)
         out.append({"action": "locations", "locations": [
             {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
+             # V+'s TRANS(x, y, z, 0, 180, r) points the tool down turned by -r about the cell's z
+             "roll": f"{-yaw + 0.0:.3f}",
              "q": _quat_down(yaw)} for n, (x, y, z, yaw) in locs.items()]})
         fits = [{"part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32), "n": 2 * len(f.nominal),
                  "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
@@ -234,7 +244,7 @@ class Compilation:
         kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
         step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0],
                 "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
-                "clear": CLEAR, "grip_io": grip, "release_io": release,
+                "clear": CLEAR, "search_from": SEARCH_FROM, "grip_io": grip, "release_io": release,
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
                 "search_speed": self.cell.data["force_sensor"]["search_speed_mm_s"],
                 "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}

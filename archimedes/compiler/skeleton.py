@@ -38,6 +38,9 @@ def render(template: str, ctx: dict, where: str = "skeleton") -> str:
     return FIELD.sub(field, text)
 
 
+OPTIONAL = {"step"}      # actions a target may leave out (a step boundary marks no motion)
+
+
 class Target:
     """A target folder: its settings and its skeletons."""
 
@@ -63,6 +66,8 @@ class Target:
     def generate(self, actions: list[dict]):
         """Yield the program's lines: each action's skeleton, expanded."""
         for action in actions:
+            if action["action"] in OPTIONAL and not (self.folder / f"{action['action']}.tmpl").is_file():
+                continue
             text = render(self.skeleton(action["action"]), action, f"{self.folder.name}/{action['action']}.tmpl")
             for line in text.splitlines():
                 yield line.rstrip()

@@ -4,12 +4,13 @@ One command a line, ``#`` comments; lengths in mm, angles in degrees, cell frame
 
     PROGRAM name
     LOCATION name x y z yaw
-    VISION_FIT part n
+    VISION_FIT part n ORIGIN ox oy MATRIX f00,f01,...   (the 4 x n fit, row by row)
     BEGIN
+    STEP n operator parts...    (where each plan step starts)
     TOOL tool AT loc            DROP_TOOL tool AT loc
     LOCATE part FIT fit CORRECTS loc
     PICK part AT loc CLEAR c    PLACE part AT loc CLEAR c
-    GUARDED part AT loc CLEAR c FORCE f
+    GUARDED part AT loc CLEAR c FORCE f FROM s  (searching from s mm above)
     WELD weld SPOT n AT loc     INVERT UP x y z AT loc
     END name
 """
@@ -27,20 +28,23 @@ NUM = r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
 GRAMMAR = {
     "PROGRAM": rf"PROGRAM (?P<name>{NAME})",
     "LOCATION": rf"LOCATION (?P<name>{NAME}) (?P<x>{NUM}) (?P<y>{NUM}) (?P<z>{NUM}) (?P<yaw>{NUM})",
-    "VISION_FIT": rf"VISION_FIT (?P<part>{NAME}) (?P<n>\d+)",
+    "VISION_FIT": rf"VISION_FIT (?P<part>{NAME}) (?P<n>\d+) ORIGIN (?P<ox>{NUM}) (?P<oy>{NUM}) "
+                  rf"MATRIX (?P<matrix>{NUM}(?:,{NUM})*)",
+    "STEP": rf"STEP (?P<n>\d+) (?P<operator>[\w-]+) (?P<items>{NAME}(?: {NAME})*)",
     "BEGIN": r"BEGIN",
     "TOOL": rf"TOOL (?P<tool>{NAME}) AT (?P<loc>{NAME})",
     "DROP_TOOL": rf"DROP_TOOL (?P<tool>{NAME}) AT (?P<loc>{NAME})",
     "LOCATE": rf"LOCATE (?P<part>{NAME}) FIT (?P<fit>{NAME}) CORRECTS (?P<loc>{NAME})",
     "PICK": rf"PICK (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM})",
     "PLACE": rf"PLACE (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM})",
-    "GUARDED": rf"GUARDED (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM}) FORCE (?P<force>{NUM})",
+    "GUARDED": rf"GUARDED (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM}) FORCE (?P<force>{NUM}) "
+                rf"FROM (?P<search>{NUM})",
     "WELD": rf"WELD (?P<weld>{NAME}) SPOT (?P<n>\d+) AT (?P<loc>{NAME})",
     "INVERT": rf"INVERT UP (?P<x>{NUM}) (?P<y>{NUM}) (?P<z>{NUM}) AT (?P<loc>{NAME})",
     "END": rf"END (?P<name>{NAME})",
 }
 PATTERNS = {k: re.compile(rf"^{v}$") for k, v in GRAMMAR.items()}
-NUMERIC = {"x", "y", "z", "yaw", "clear", "force"}
+NUMERIC = {"x", "y", "z", "yaw", "clear", "force", "search", "ox", "oy"}
 
 
 @dataclass(frozen=True)
@@ -93,6 +97,9 @@ def parse_program(text: str, source: str = "program") -> SimProgram:
             begun = True
             continue
         if op == "VISION_FIT":
+            args["matrix"] = [float(v) for v in args["matrix"].split(",")]
+            if len(args["matrix"]) != 4 * args["n"]:
+                raise InputError(f"the fit of {args['part']} has {len(args['matrix'])} numbers, not 4 x {args['n']}", where)
             prog.commands.append(Command(no, op, args))
             continue
         if not begun:

@@ -1,0 +1,705 @@
+"""The simulated workcell: pybullet, headless, with gravity and real contacts.
+
+What is physical and what is modelled:
+
+* **Physical.** Every part is a dynamic rigid body with its mass (from the modeler) and
+  its material's friction, colliding through exact convex pieces (:mod:`.shapes`). A
+  gripped part is carried by a force-limited constraint to the tool, so it is pushed
+  back by what it meets; a guarded move stops when the contact force on the carried
+  part passes the program's threshold. Released parts settle under gravity; whether
+  they stay is decided by the physics, as is every stop along a fit's axis.
+* **Modelled.** Bullet cannot resolve the designed fits (0.01 mm radial clearance is
+  below its contact resolution), so a fit is a joint, not a contact: when a peg meets
+  its hole within the capture radius (the entry chamfer and the RCC's lateral float,
+  ``compliance.capture_mm``), the pair stops colliding and a prismatic joint along the
+  fit's axis takes over, which lets the peg slide but not tilt or shift. That lateral
+  correction is the only kinematic part of an insertion and is logged (its size, every
+  time). A peg that arrives farther off is stopped by the hole's rim and jams.
+* **Kinematic.** The robot follows its joint trajectory exactly (it is position
+  controlled); the flipper turns a partial assembly over as a rigid motion.
+
+Units inside pybullet are centimetres and grams, for its solver's sake; everything
+outside this module is mm, as everywhere else.
+"""
+
+from __future__ import annotations
+
+import math
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..optional import pybullet, quiet_stdout
+from ..resources import data_dir
+from ..transforms import apply
+from ..viz.colors import part_color
+from .shapes import convex_pieces
+
+S = 0.1                    # cm per mm
+G = 9810.0 * S             # gravity, cm/s^2
+NEWTON = 1e5               # g cm / s^2 per newton
+DT = 1.0 / 400.0           # physics step, s
+GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
+
+
+def _quat(r: np.ndarray) -> list[float]:
+    """(x, y, z, w) of a rotation matrix."""
+    m = r
+    w = math.sqrt(max(0.0, 1 + m[0, 0] + m[1, 1] + m[2, 2])) / 2
+    x = math.sqrt(max(0.0, 1 + m[0, 0] - m[1, 1] - m[2, 2])) / 2
+    y = math.sqrt(max(0.0, 1 - m[0, 0] + m[1, 1] - m[2, 2])) / 2
+    z = math.sqrt(max(0.0, 1 - m[0, 0] - m[1, 1] + m[2, 2])) / 2
+    x = math.copysign(x, m[2, 1] - m[1, 2])
+    y = math.copysign(y, m[0, 2] - m[2, 0])
+    z = math.copysign(z, m[1, 0] - m[0, 1])
+    return [x, y, z, w]
+
+
+def _matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def rz(deg: float) -> np.ndarray:
+    c, s = math.cos(math.radians(deg)), math.sin(math.radians(deg))
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
+
+
+@dataclass
+class Fit:
+    """A designed fit between a peg and a hole part (design frame)."""
+
+    peg: str
+    hole: str
+    point: np.ndarray
+    axis: np.ndarray
+    clearance: float
+
+
+@dataclass
+class SimPart:
+    name: str
+    body: int
+    com: np.ndarray                  # centre of mass, design frame, mm
+    mass_g: float
+    pieces: str                      # how its collision shape was made
+    tray: np.ndarray                 # 4x4 cell pose of the design frame, in the tray
+    spin_axis: np.ndarray | None = None   # design axis of revolution, if it is a round part
+
+
+@dataclass
+class Event:
+    """Something the cell reports: a stop, an engagement, a weld spot, a failure."""
+
+    kind: str
+    part: str | None
+    text: str
+    data: dict = field(default_factory=dict)
+
+
+class Cell:
+    """The workcell scene and the robot's primitive actions."""
+
+    def __init__(self, comp, work_dir: Path, fixture_meshes: dict[str, tuple[np.ndarray, np.ndarray]]):
+        p = self.p = pybullet()
+        with quiet_stdout():
+            self.cid = p.connect(p.DIRECT)
+        self.comp = comp
+        self.asm = comp.asm
+        self.cell = comp.cell
+        self.robot = comp.robot
+        self.work_dir = Path(work_dir)
+        self.time = 0.0
+        self.events: list[Event] = []
+        self.tool: str | None = None
+        self.held: tuple[str, int, np.ndarray] | None = None     # part, constraint, tcp_from_body
+        self.engaged: dict[tuple[str, str], int] = {}
+        self.welded: dict[str, int] = {}
+        self.lateral_corrections: list[dict] = []
+        self.tcp_pose = (0.0, 0.0, 0.0, 0.0)
+        self.up_now = tuple(comp.plan["steps"][0]["orientation"]["up"]) if comp.plan["steps"] else (0.0, 0.0, 1.0)
+        self.joints = (0.0, 0.0, 0.0, 0.0)
+        self.observers = []
+        p.resetSimulation(physicsClientId=self.cid)
+        p.setGravity(0, 0, -G, physicsClientId=self.cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.cid)
+        self._build_static(fixture_meshes)
+        self._build_parts()
+        self._build_robot()
+        self.set_tcp(*self._home())
+
+    # --- scene --------------------------------------------------------------------
+    def _call(self, fn, *args, **kw):
+        return fn(*args, physicsClientId=self.cid, **kw)
+
+    def _static_solid(self, vertices, faces, color, name):
+        """A fixed body (fixture, kit) from a closed mesh, cell frame: convex pieces with
+        every hole kept; Bullet collides those far faster than a triangle soup."""
+        import trimesh
+
+        from ..model.csg import arrays_to_manifold
+
+        p = self.p
+        v, f = np.asarray(vertices, float), np.asarray(faces, np.int64)
+        centre = trimesh.Trimesh(v, f, process=False).bounds.mean(axis=0)
+        pieces = convex_pieces(v, f, centre, arrays_to_manifold(v, f), self.work_dir, others=None)
+        obj = self.work_dir / f"static_{name}.obj"
+        obj.write_text(pieces.to_obj())
+        col = self._call(p.createCollisionShape, p.GEOM_MESH, fileName=str(obj), meshScale=[S] * 3)
+        vis = self._visual(v - centre, f, color)
+        body = self._call(p.createMultiBody, 0, col, vis, basePosition=(centre * S).tolist())
+        self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
+        return body
+
+    def _visual(self, vertices, faces, color, alpha=1.0):
+        from ..modeler.geometry import face_normals, triangles
+
+        p = self.p
+        tris = triangles(np.asarray(vertices, float) * S, np.asarray(faces))
+        normals = np.repeat(face_normals(tris), 3, axis=0)
+        verts = tris.reshape(-1, 3)
+        return self._call(p.createVisualShape, p.GEOM_MESH, vertices=verts.tolist(),
+                          indices=list(range(len(verts))), normals=normals.tolist(),
+                          rgbaColor=[*color, alpha], specularColor=[0.2, 0.2, 0.2])
+
+    def _box(self, lo, hi, color, collide=True):
+        p = self.p
+        lo, hi = np.asarray(lo, float) * S, np.asarray(hi, float) * S
+        half = ((hi - lo) / 2).tolist()
+        col = self._call(p.createCollisionShape, p.GEOM_BOX, halfExtents=half) if collide else -1
+        vis = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=half, rgbaColor=[*color, 1])
+        body = self._call(p.createMultiBody, 0, col, vis, basePosition=((lo + hi) / 2).tolist())
+        if collide:
+            self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
+        return body
+
+    def _build_static(self, fixture_meshes):
+        import manifold3d as mf
+
+        from ..model.csg import manifold_to_arrays
+
+        comp = self.comp
+        self.table = self._box((-200, -600, -40), (900, 700, 0), (0.55, 0.50, 0.45))
+        tray = self.cell.data["tray"]
+        c = np.array(tray["corner"], float)
+        self.tray_body = self._box((c[0], c[1], -0.5), (c[0] + tray["size"][0], c[1] + tray["size"][1], 0.0),
+                                   (0.25, 0.32, 0.40))
+        # kit holes: a 2 mm collar round each part the grasp planner put in a hole
+        kit = None
+        for name, g in comp.grasps.items():
+            if not g.kit_hole:
+                continue
+            foot = self._tray_pose(name)
+            sil = mf.CrossSection(_silhouette_at(self.asm.parts[name], foot), mf.FillRule.Positive)
+            ring = sil.offset(2.2, mf.JoinType.Round) - sil.offset(0.2, mf.JoinType.Round)
+            solid = mf.Manifold.extrude(ring, 2.0)
+            kit = solid if kit is None else kit + solid
+        if kit is not None:
+            v, f = manifold_to_arrays(kit)
+            self._static_solid(v, f, (0.20, 0.26, 0.33), "kit")
+        self.fixtures = {}
+        for fx in comp.plan["fixtures"]:
+            v, f = fixture_meshes[fx["name"]]
+            frame = comp.frame(tuple(fx["up"]))
+            self.fixtures[fx["name"]] = self._static_solid(apply(frame, v), f, (0.35, 0.55, 0.40), fx["name"])
+        # the tool rack: a rail with a post under each tool
+        rack = np.array(self.cell.data["tool_changer"]["rack"], float)
+        spacing = self.cell.data["tool_changer"]["spacing"]
+        n = len(self.cell.tools)
+        self._box(rack + [-30, -25, -rack[2]], rack + [(n - 1) * spacing + 30, 25, 0], (0.3, 0.3, 0.32), collide=False)
+
+    def _tray_pose(self, name) -> np.ndarray:
+        """4x4 cell pose of the part's design frame in its tray slot (before any jitter)."""
+        comp = self.comp
+        place = comp.frame(comp.up[name], comp.station_of.get(comp.part_sub.get(name), comp.station))
+        shift = comp._pick(name) - comp._place(name)
+        m = place.copy()
+        m[:3, 3] += shift
+        return m
+
+    def _fits(self) -> list[Fit]:
+        fits = []
+        names = self.asm.names
+        for i, a in enumerate(names):
+            for b in names[i + 1:]:
+                for c in self.comp.modeler.contacts(a, b):
+                    if c.kind == "cylindrical":
+                        peg, hole = (a, b) if c.role == "peg" else (b, a)
+                        fits.append(Fit(peg, hole, np.array(c.point), np.array(c.axis), float(c.clearance)))
+        return fits
+
+    def _build_parts(self):
+        p = self.p
+        comp = self.comp
+        self.fits = self._fits()
+        materials = comp.params.get("materials", {})
+        self.parts: dict[str, SimPart] = {}
+        self.design_com = {}
+        for name in self.asm.names:
+            part = self.asm.parts[name]
+            props = comp.modeler.properties(name)
+            com = np.array(props.center_of_mass, float)
+            holes = tuple((f.point, f.axis, _hole_radius(f, comp.modeler)) for f in self.fits if f.hole == name)
+            lo, hi = part.bounds
+            others = tuple(q.solid for q in self.asm.parts.values()
+                           if q.name != name and np.all(q.bounds[0] <= hi) and np.all(q.bounds[1] >= lo))
+            pieces = convex_pieces(part.design_vertices, part.faces, com, part.solid, self.work_dir, holes, others)
+            obj = self.work_dir / f"{name}.obj"
+            obj.write_text(pieces.to_obj())
+            col = self._call(p.createCollisionShape, p.GEOM_MESH, fileName=str(obj), meshScale=[S] * 3)
+            vis = self._visual(part.design_vertices - com, part.faces, part_color(part))
+            tray = self._tray_pose(name)
+            pos, orn = self._body_pose(self._jitter(name, tray), com)
+            body = self._call(p.createMultiBody, props.mass, col, vis, basePosition=pos, baseOrientation=orn)
+            mu = float(materials.get(part.material, {}).get("friction", 0.5))
+            self._call(p.changeDynamics, body, -1, lateralFriction=mu, spinningFriction=0.001,
+                       rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05,
+                       activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
+            self.parts[name] = SimPart(name, body, com, props.mass, pieces.method, tray,
+                                       revolution_axis(part.design_vertices, com))
+        # parts touching in the tray at the start are a layout error, not physics
+        self.settle(0.3)
+
+    def _jitter(self, name, tray) -> np.ndarray:
+        """Parts that vision locates lie loose in the tray: a deterministic offset of up
+        to 0.8 mm and 2 degrees, which the vision correction must take out."""
+        if name not in self.comp.fits:
+            return tray
+        rng = np.random.default_rng(zlib.crc32(name.encode()))
+        dx, dy = rng.uniform(-0.8, 0.8, 2)
+        dth = rng.uniform(-2.0, 2.0)
+        m = tray.copy()
+        centre = m[:3, 3] + m[:3, :3] @ self.asm.parts[name].design_vertices.mean(axis=0)
+        r = rz(dth)
+        m[:3, :3] = r @ m[:3, :3]
+        m[:3, 3] = r @ (m[:3, 3] - centre) + centre + [dx, dy, 0]
+        return m
+
+    @staticmethod
+    def _body_pose(frame: np.ndarray, com: np.ndarray):
+        pos = (apply(frame, com[None])[0] * S).tolist()
+        return pos, _quat(frame[:3, :3])
+
+    def _build_robot(self):
+        p = self.p
+        urdf = data_dir("knowledge_base") / "scara.urdf"
+        base = np.array(self.robot.base, float) * S
+        self.robot_body = self._call(p.loadURDF, str(urdf), basePosition=base.tolist(), useFixedBase=True,
+                                     globalScaling=100.0)
+        for link in range(-1, self._call(p.getNumJoints, self.robot_body)):
+            self._call(p.setCollisionFilterGroupMask, self.robot_body, link, 0, 0)
+        self.tool_bodies = {}
+        rack = np.array(self.cell.data["tool_changer"]["rack"], float)
+        spacing = self.cell.data["tool_changer"]["spacing"]
+        for k, name in enumerate(self.cell.tools):
+            vis = self._tool_visual(name)
+            body = self._call(p.createMultiBody, 0, -1, vis)
+            self.tool_bodies[name] = body
+            self._place_tool(name, rack + [k * spacing, 0, 60.0], 0.0)
+
+    def _tool_visual(self, name):
+        """A tool drawn from boxes and cylinders, in the flange frame (z down the tool)."""
+        p = self.p
+        tcp = self.comp.tcp[name]
+        kind = self.cell.tools[name].get("kind", "")
+        shapes, frames, colors = [], [], []
+
+        def add(shape, pos, color, **dims):
+            shapes.append(shape)
+            frames.append((np.array(pos) * S).tolist())
+            colors.append(color)
+            return dims
+
+        body_len = tcp * 0.55
+        kw = []
+        kw.append(add(p.GEOM_CYLINDER, [0, 0, -body_len / 2], [0.2, 0.22, 0.25, 1], radius=14 * S, length=body_len * S))
+        if kind == "two_finger":
+            for side in (-1, 1):
+                kw.append(add(p.GEOM_BOX, [side * 3.5, 0, -(body_len + tcp) / 2 - 1], [0.75, 0.55, 0.2, 1],
+                              halfExtents=[1.2 * S, 5 * S, (tcp - body_len) / 2 * S]))
+        elif kind == "vacuum":
+            kw.append(add(p.GEOM_CYLINDER, [0, 0, -(body_len + tcp) / 2], [0.6, 0.6, 0.62, 1],
+                          radius=1.6 * S, length=(tcp - body_len) * S))
+            kw.append(add(p.GEOM_CYLINDER, [0, 0, -tcp + 1.5], [0.15, 0.15, 0.15, 1], radius=4 * S, length=3 * S))
+        else:
+            kw.append(add(p.GEOM_CYLINDER, [0, 0, -(body_len + tcp) / 2 - 5], [0.55, 0.2, 0.2, 1],
+                          radius=5 * S, length=(tcp - body_len - 10) * S))
+        ids = []
+        for shape, pos, color, dims in zip(shapes, frames, colors, kw):
+            ids.append(self._call(p.createVisualShape, shape, visualFramePosition=pos, rgbaColor=color, **dims))
+        # pybullet's visual arrays want one call; compose a multibody of links instead
+        return ids[0] if len(ids) == 1 else self._compound_visual(shapes, frames, colors, kw)
+
+    def _compound_visual(self, shapes, frames, colors, dims):
+        p = self.p
+        kw = {"shapeTypes": shapes, "visualFramePositions": frames, "rgbaColors": colors,
+              "radii": [d.get("radius", 0.01) for d in dims], "lengths": [d.get("length", 0.01) for d in dims],
+              "halfExtents": [d.get("halfExtents", [0.01] * 3) for d in dims]}
+        return self._call(p.createVisualShapeArray, **kw)
+
+    def _place_tool(self, name, flange_xyz, yaw):
+        pos = (np.asarray(flange_xyz, float) * S).tolist()
+        self._call(self.p.resetBasePositionAndOrientation, self.tool_bodies[name], pos, _quat(rz(yaw)))
+
+    # --- the robot ----------------------------------------------------------------
+    def _home(self):
+        x, y, z, yaw = self.robot.forward(0.0, 0.0, 0.0, 0.0, 0.0)
+        return float(x), float(y), float(z), 0.0
+
+    def tcp_length(self) -> float:
+        return self.comp.tcp[self.tool] if self.tool else 0.0
+
+    def ik(self, x, y, z, yaw):
+        """Joint values for a tool-centre pose, in the arm configuration closest to now."""
+        best, err = None, None
+        for lefty in (False, True):
+            try:
+                j = self.robot.inverse(x, y, z, yaw, self.tcp_length(), lefty)
+            except ValueError as exc:
+                err = exc
+                continue
+            d = sum(abs(a - b) for a, b in zip(j[:2], self.joints[:2]))
+            if best is None or d < best[0]:
+                best = (d, j)
+        if best is None:
+            raise ValueError(str(err))
+        return best[1]
+
+    def set_tcp(self, x, y, z, yaw, joints=None):
+        self.joints = tuple(joints) if joints is not None else self.ik(x, y, z, yaw)
+        self.tcp_pose = (x, y, z, yaw)
+        if self.held:
+            name, cons, tcp_from_body = self.held
+            m = self._tcp_matrix() @ tcp_from_body
+            pos = (m[:3, 3] * S).tolist()
+            self._call(self.p.changeConstraint, cons, jointChildPivot=pos, jointChildFrameOrientation=_quat(m[:3, :3]),
+                       maxForce=GRIP_FORCE_N * NEWTON, erp=0.9)
+
+    def _tcp_matrix(self) -> np.ndarray:
+        x, y, z, yaw = self.tcp_pose
+        m = np.eye(4)
+        m[:3, :3] = rz(yaw)
+        m[:3, 3] = (x, y, z)
+        return m
+
+    def pose_robot(self):
+        """Put the drawn robot and tool where the joints are (for pictures only)."""
+        p = self.p
+        j1, j2, j3, j4 = self.joints
+        values = [math.radians(j1), math.radians(j2), j3 * S, math.radians(j4)]
+        for k, v in enumerate(values):
+            self._call(p.resetJointState, self.robot_body, k, v)
+        if self.tool:
+            x, y, z, yaw = self.tcp_pose
+            self._place_tool(self.tool, (x, y, z + self.tcp_length()), yaw)
+
+    def step(self, n: int = 1):
+        for _ in range(n):
+            self._call(self.p.stepSimulation)
+            self.time += DT
+            self._check_engagement()
+            for obs in self.observers:
+                obs(self)
+
+    def settle(self, seconds: float):
+        self.step(max(1, int(round(seconds / DT))))
+
+    def move(self, target, speed_mm_s: float, straight: bool = True, guard_n: float | None = None):
+        """Move the tool centre to ``target`` (x, y, z, yaw): straight in Cartesian space
+        (MOVES) or interpolated in joints (MOVE). With ``guard_n``, stop as soon as the
+        contact force on the carried part passes it. Returns the force that stopped
+        the move, or None when it arrived."""
+        start = np.array(self.tcp_pose, float)
+        goal = np.array(target, float)
+        j0 = np.array(self.joints, float)
+        j1 = np.array(self.ik(*goal), float)
+        dist = float(np.linalg.norm(goal[:3] - start[:3]))
+        turn = abs(goal[3] - start[3])
+        duration = max(dist / speed_mm_s, turn / 180.0, DT)
+        n = max(1, int(math.ceil(duration / DT)))
+        for k in range(1, n + 1):
+            s = k / n
+            if straight:
+                pose = start + s * (goal - start)
+                self.set_tcp(*pose)
+            else:
+                j = j0 + s * (j1 - j0)
+                x, y, z, yaw = self.robot.forward(*j, self.tcp_length())
+                self.set_tcp(x, y, z, yaw, joints=j)
+            self.step()
+            if guard_n is not None:
+                f = self.contact_force()
+                if f > guard_n:
+                    return f
+        self._fine()
+        return None
+
+    def _fine(self, tol_mm: float = 0.005, limit_s: float = 0.25):
+        """Wait at the end of a motion until the carried part has caught up with the
+        tool (the 'fine' stop of a robot language), or until it is stopped by contact."""
+        if not self.held:
+            return
+        name, _, tcp_from_body = self.held
+        want = (self._tcp_matrix() @ tcp_from_body)[:3, 3]
+        for _ in range(int(limit_s / DT)):
+            if np.linalg.norm(self.body_pose(name)[0] - want) < tol_mm:
+                return
+            self.step()
+
+    def contact_force(self) -> float:
+        """Total normal contact force on the carried part, N."""
+        if not self.held:
+            return 0.0
+        body = self.parts[self.held[0]].body
+        pts = self._call(self.p.getContactPoints, bodyA=body)
+        return float(sum(c[9] for c in pts)) / NEWTON
+
+    # --- the tools ----------------------------------------------------------------
+    def mount_tool(self, name: str):
+        x, y, z, yaw = self.tcp_pose
+        rack = self._rack_of(name)
+        if np.linalg.norm(np.array([x, y, z]) - rack) > 1.0:
+            raise SimError(f"the flange is {np.linalg.norm(np.array([x, y, z]) - rack):.1f} mm from the "
+                           f"{name}'s rack slot when the changer locks")
+        self.tool = name
+        self.set_tcp(x, y, z - self.tcp_length(), yaw, joints=self.joints)
+
+    def unmount_tool(self):
+        if not self.tool:
+            raise SimError("the tool changer opens with no tool on the flange")
+        x, y, z, yaw = self.tcp_pose
+        flange = np.array([x, y, z + self.tcp_length()])
+        name = self.tool
+        if np.linalg.norm(flange - self._rack_of(name)) > 1.0:
+            raise SimError(f"the {name} is released {np.linalg.norm(flange - self._rack_of(name)):.1f} mm from its rack slot")
+        self._place_tool(name, flange, 0.0)
+        self.tool = None
+        self.set_tcp(*flange, yaw, joints=self.joints)
+
+    def _rack_of(self, name) -> np.ndarray:
+        rack = np.array(self.cell.data["tool_changer"]["rack"], float)
+        k = list(self.cell.tools).index(name)
+        return rack + [k * self.cell.data["tool_changer"]["spacing"], 0, 60.0]
+
+    def grip(self, expect: str | None = None) -> str:
+        """Close the gripper or switch the vacuum on: take the part at the tool centre."""
+        if self.tool not in ("gripper", "vacuum"):
+            raise SimError(f"no gripping tool mounted (the {self.tool or 'flange'} cannot grip)")
+        tcp = np.array(self.tcp_pose[:3])
+        best = None
+        for name, sp in self.parts.items():
+            pos, orn = self.body_pose(name)
+            m = np.eye(4)
+            m[:3, :3] = _matrix(orn)
+            m[:3, 3] = pos
+            design = m.copy()
+            design[:3, 3] = pos - m[:3, :3] @ sp.com
+            v = apply(design, self.asm.parts[name].design_vertices)
+            top = v[:, 2].max()
+            g = self.comp.grasps.get(name)
+            depth = g.grip_depth if g else 0.0
+            xy = v[v[:, 2] >= top - 1e-3][:, :2].mean(axis=0)
+            d = math.hypot(*(xy - tcp[:2])) + abs(top - depth - tcp[2])
+            if best is None or d < best[0]:
+                best = (d, name, m)
+        if best is None or best[0] > 1.0:
+            raise SimError(f"the {self.tool} closes on nothing at ({tcp[0]:.1f}, {tcp[1]:.1f}, {tcp[2]:.1f})")
+        _, name, m = best
+        if expect and name != expect:
+            raise SimError(f"the {self.tool} took {name}, not {expect}")
+        tcp_from_body = np.linalg.inv(self._tcp_matrix()) @ m
+        p = self.p
+        body = self.parts[name].body
+        self._call(p.changeDynamics, body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
+        cons = self._call(p.createConstraint, body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
+                          (m[:3, 3] * S).tolist(), childFrameOrientation=_quat(m[:3, :3]))
+        self.held = (name, cons, tcp_from_body)
+        self.set_tcp(*self.tcp_pose, joints=self.joints)
+        return name
+
+    def release(self) -> str:
+        if not self.held:
+            raise SimError(f"the {self.tool} opens holding nothing")
+        name, cons, _ = self.held
+        self._call(self.p.removeConstraint, cons)
+        self.held = None
+        return name
+
+    def body_pose(self, name):
+        """(position mm, quaternion) of the part's body (its centre of mass)."""
+        pos, orn = self._call(self.p.getBasePositionAndOrientation, self.parts[name].body)
+        return np.array(pos) / S, orn
+
+    def design_frame_of(self, name) -> np.ndarray:
+        """4x4 cell pose of the part's design frame, as the physics has it now."""
+        pos, orn = self.body_pose(name)
+        r = _matrix(orn)
+        m = np.eye(4)
+        m[:3, :3] = r
+        m[:3, 3] = pos - r @ self.parts[name].com
+        return m
+
+    # --- fits -----------------------------------------------------------------------
+    def _check_engagement(self):
+        """Engage the fits of the carried part whose peg has reached its hole."""
+        if not self.held:
+            return
+        name = self.held[0]
+        capture = float(self.cell.data.get("compliance", {}).get("capture_mm", 0.25))
+        for f in self.fits:
+            if name not in (f.peg, f.hole) or (f.peg, f.hole) in self.engaged:
+                continue
+            other = f.hole if name == f.peg else f.peg
+            if not self._at_station(other):
+                continue
+            # where the fit's axis is on each part, now
+            mo, mm_ = self.design_frame_of(other), self.design_frame_of(name)
+            axis_o = mo[:3, :3] @ f.axis
+            pt_o = apply(mo, f.point[None])[0]
+            pt_m = apply(mm_, f.point[None])[0]
+            rel = pt_m - pt_o
+            lateral = float(np.linalg.norm(rel - (rel @ axis_o) * axis_o))
+            axial = float(rel @ axis_o)
+            peg_m = self.asm.parts[f.peg].design_vertices @ f.axis
+            hole_m = self.asm.parts[f.hole].design_vertices @ f.axis
+            # overlap along the axis of the two parts' extents at their current offset
+            shift = axial if name == f.peg else -axial
+            overlap = min(peg_m.max() + shift, hole_m.max()) - max(peg_m.min() + shift, hole_m.min())
+            if overlap < -0.05:
+                continue
+            tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
+            if lateral > capture + f.clearance or tilt > 2.0:
+                continue                  # it will meet the rim: the contacts decide
+            self._engage(f, name, other, lateral, tilt)
+
+    def _at_station(self, name) -> bool:
+        if self.held and self.held[0] == name:
+            return False
+        m = self.design_frame_of(name)
+        return bool(np.linalg.norm(m[:3, 3] - self.parts[name].tray[:3, 3]) > 5.0)
+
+    def _engage(self, f: Fit, moving: str, other: str, lateral: float, tilt: float):
+        p = self.p
+        a, b = self.parts[other], self.parts[moving]
+        self._call(p.setCollisionFilterPair, a.body, b.body, -1, -1, 0)
+        # the design relation of the two bodies, free along the axis
+        rel = (b.com - a.com) * S
+        cons = self._call(p.createConstraint, a.body, -1, b.body, -1, p.JOINT_PRISMATIC, f.axis.tolist(),
+                          rel.tolist(), [0, 0, 0])
+        self._call(p.changeConstraint, cons, maxForce=1000 * NEWTON, erp=0.8)
+        self.engaged[(f.peg, f.hole)] = cons
+        self.lateral_corrections.append({"peg": f.peg, "hole": f.hole, "lateral_mm": round(lateral, 4),
+                                         "tilt_deg": round(tilt, 3), "t": round(self.time, 3)})
+        self.events.append(Event("engage", moving, f"{f.peg} enters {f.hole} ({lateral:.3f} mm off the axis, "
+                                 f"taken up by the compliance)", {"lateral_mm": lateral}))
+
+    # --- welding --------------------------------------------------------------------
+    def fire_weld(self) -> dict:
+        """Fire the laser at the tool centre: the beam must land on the seam of a weld
+        of the assembly; the welded parts are then joined rigidly."""
+        if self.tool != "welder":
+            raise SimError(f"the weld signal fires with the {self.tool or 'bare flange'} mounted")
+        x, y, z, _ = self.tcp_pose
+        tcp = np.array([x, y, z])
+        best = None
+        frame = self.comp.frame(self.up_now, self.comp.station)
+        for w in self.asm.welds:
+            for k, pt in enumerate(w.points):
+                d = float(np.linalg.norm(apply(frame, np.array([pt]))[0] - tcp))
+                if best is None or d < best[0]:
+                    best = (d, w, k)
+        if best is None or best[0] > 1.0:
+            raise SimError(f"the laser fires at ({x:.1f}, {y:.1f}, {z:.1f}), on no weld seam")
+        _, w, k = best
+        p = self.p
+        src = ((tcp + [0, 0, 40.0]) * S).tolist()
+        dst = ((tcp - [0, 0, 0.5]) * S).tolist()
+        hit = self._call(p.rayTest, src, dst)[0]
+        who = next((n for n, sp in self.parts.items() if sp.body == hit[0]), None)
+        if who not in w.parts:
+            raise SimError(f"weld {w.name} spot {k + 1}: the beam is stopped by "
+                           f"{who or 'the cell'} before it reaches the seam")
+        if w.name not in self.welded:
+            a, b = (self.parts[n] for n in w.parts[:2])
+            # fix the pair as they are now
+            rel = np.linalg.inv(self._body_matrix(w.parts[0])) @ self._body_matrix(w.parts[1])
+            cons = self._call(p.createConstraint, a.body, -1, b.body, -1, p.JOINT_FIXED, [0, 0, 0],
+                              (rel[:3, 3] * S).tolist(), [0, 0, 0], parentFrameOrientation=_quat(rel[:3, :3]))
+            self._call(p.changeConstraint, cons, maxForce=1000 * NEWTON)
+            self.welded[w.name] = cons
+        return {"weld": w.name, "spot": k + 1, "hit": who}
+
+    def _body_matrix(self, name) -> np.ndarray:
+        """4x4 of the part's body frame (centre of mass, design axes), mm."""
+        pos, orn = self.body_pose(name)
+        m = np.eye(4)
+        m[:3, :3] = _matrix(orn)
+        m[:3, 3] = pos
+        return m
+
+    # --- inversion ------------------------------------------------------------------
+    def invert(self, up: tuple, parts: list[str]):
+        """The flipper turns the partial assembly (``parts``) over onto ``up``: a rigid
+        motion from the present frame to the new one."""
+        old = self.comp.frame(self.up_now, self.comp.station)
+        new = self.comp.frame(tuple(up), self.comp.station)
+        move = new @ np.linalg.inv(old)
+        for name in parts:
+            m = move @ self.design_frame_of(name)
+            pos, orn = self._body_pose(m, self.parts[name].com)
+            self._call(self.p.resetBasePositionAndOrientation, self.parts[name].body, pos, orn)
+            self._call(self.p.resetBaseVelocity, self.parts[name].body, [0, 0, 0], [0, 0, 0])
+        for fx, body in self.fixtures.items():
+            fdata = next(f for f in self.comp.plan["fixtures"] if f["name"] == fx)
+            if tuple(fdata["up"]) != tuple(up):
+                self._call(self.p.resetBasePositionAndOrientation, body, [0, 0, -10.0], [0, 0, 0, 1])
+        self.up_now = tuple(up)
+
+    def close(self):
+        self._call(self.p.disconnect)
+
+
+class SimError(Exception):
+    """An action the cell cannot carry out: the step fails with this message."""
+
+
+def revolution_axis(vertices: np.ndarray, com: np.ndarray) -> np.ndarray | None:
+    """The design axis (x, y or z through the centre of mass) about which the part is a
+    solid of revolution, as far as its tessellation can show: turning it by one
+    circular segment maps its vertices onto themselves. Turning such a part about that
+    axis is no error of its pose."""
+    import manifold3d as mf
+    from scipy.spatial import cKDTree
+
+    v = np.asarray(vertices, float) - com
+    tree = cKDTree(v)
+    for k in range(3):
+        axis = np.eye(3)[k]
+        if np.abs(v @ axis).max() < 1e-9 and np.ptp(v @ axis) == 0:
+            continue
+        for n in sorted({mf.get_circular_segments(1.0), 48, 96}):
+            a = 2 * math.pi / n
+            i, j = [x for x in range(3) if x != k]
+            r = np.eye(3)
+            r[i, i], r[i, j], r[j, i], r[j, j] = math.cos(a), -math.sin(a), math.sin(a), math.cos(a)
+            d, _ = tree.query(v @ r.T)
+            if d.max() < 1e-4:
+                return axis
+    return None
+
+
+def _hole_radius(f: Fit, modeler) -> float:
+    c = next(c for c in modeler.contacts(f.hole, f.peg) if c.kind == "cylindrical")
+    return float(c.radius)
+
+
+def _silhouette_at(part, frame) -> list:
+    """The top-view outline of the part at ``frame`` (cell x, y), as polygons."""
+    import manifold3d as mf
+
+    solid = part.solid.transform([list(map(float, r)) for r in frame[:3, :4]])
+    return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive).to_polygons()

@@ -1,0 +1,106 @@
+"""Pictures of the simulation: key frames and the animation, headless.
+
+Each frame is two TinyRenderer views of the same pybullet world: the whole cell (the
+robot going between the tray, the tool rack and the station) and a close-up that
+follows the tool at the station, where the parts are millimetres across. Frames are
+taken every ``interval_s`` of cell time, so slow guarded moves get more of them than
+fast transfers, plus one at the end of every step.
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+import numpy as np
+
+from ..fileio import atomic_write
+from .cell import S
+
+WIDE = (360, 300)
+CLOSE = (520, 300)
+
+
+class Recorder:
+    def __init__(self, cell, runner, interval_s: float = 0.4):
+        self.cell, self.runner = cell, runner
+        self.interval = interval_s
+        self.next_t = 0.0
+        self.frames: list[np.ndarray] = []
+        self.keys: list[tuple[int, str, np.ndarray]] = []
+        cell.observers.append(self._tick)
+        runner.on_step_end.append(self._key)
+
+    def _tick(self, cell):
+        if cell.time + 1e-9 < self.next_t:
+            return
+        self.next_t = cell.time + self.interval
+        self.frames.append(self.render(f"t = {cell.time:5.1f} s   {self._caption()}"))
+
+    def _caption(self) -> str:
+        cur = self.runner.current
+        return f"step {cur.index}: {cur.operator} {cur.items}" if cur else ""
+
+    def _key(self, runner, step):
+        img = self.render(f"after step {step.index}: {step.operator} {step.items}")
+        self.keys.append((step.index, step.status, img))
+        self.frames += [img] * 3
+
+    # --- drawing ----------------------------------------------------------------------
+    def _camera(self, target, distance, yaw, pitch, size, fov=35.0):
+        p, cid = self.cell.p, self.cell.cid
+        view = p.computeViewMatrixFromYawPitchRoll((np.asarray(target) * S).tolist(), distance * S, yaw, pitch, 0, 2,
+                                                   physicsClientId=cid)
+        proj = p.computeProjectionMatrixFOV(fov, size[0] / size[1], distance * S * 0.05, distance * S * 6,
+                                            physicsClientId=cid)
+        _, _, rgba, _, _ = p.getCameraImage(size[0], size[1], view, proj, renderer=p.ER_TINY_RENDERER,
+                                            lightDirection=[0.4, -0.5, 1.0], shadow=0, physicsClientId=cid)
+        return np.asarray(rgba, np.uint8).reshape(size[1], size[0], 4)[:, :, :3]
+
+    def render(self, caption: str) -> np.ndarray:
+        cell = self.cell
+        cell.pose_robot()
+        station = cell.comp.station
+        wide = self._camera((330, 180, 60), 1250, -35, -38, WIDE)
+        close = self._camera(station + [0, 0, 8], 95, -35, -32, CLOSE, fov=40.0)
+        frame = np.concatenate([wide, close], axis=1)
+        return _caption(frame, caption)
+
+    # --- writing ----------------------------------------------------------------------
+    def write(self, out_dir: Path, gif: Path | None) -> list[str]:
+        from PIL import Image
+
+        out_dir = Path(out_dir)
+        files = []
+        for index, status, img in self.keys:
+            path = out_dir / f"step_{index:02d}.png"
+            atomic_write(path, _png(img))
+            files.append(str(path))
+        if self.frames:
+            path = Path(gif) if gif else out_dir / "assembly.gif"
+            images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+                      for f in self.frames]
+            buf = io.BytesIO()
+            images[0].save(buf, format="GIF", save_all=True, append_images=images[1:], duration=100, loop=0,
+                           optimize=False)
+            atomic_write(path, buf.getvalue())
+            files.append(str(path))
+        return files
+
+
+def _png(img: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(img).save(buf, format="PNG", optimize=False)
+    return buf.getvalue()
+
+
+def _caption(img: np.ndarray, text: str) -> np.ndarray:
+    from PIL import Image, ImageDraw
+
+    im = Image.fromarray(img)
+    draw = ImageDraw.Draw(im)
+    draw.rectangle([0, 0, im.width, 18], fill=(255, 255, 255))
+    draw.text((6, 3), text[:110], fill=(20, 20, 20))
+    return np.asarray(im)

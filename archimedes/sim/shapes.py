@@ -1,0 +1,212 @@
+"""Collision shapes for the simulation: each part as a set of convex pieces.
+
+Bullet collides convex shapes; a part with holes needs a convex decomposition, and its
+accuracy decides whether a 0.01 mm fit can be resolved at all. So, in this order:
+
+* a **convex** part is its own hull;
+* a part that is a **stack of prisms** along a design axis (every face parallel or
+  normal to it, which covers stepped cylinders, plates, extrusions, all with holes)
+  is decomposed exactly: each slab's cross-section (a manifold3d slice) is
+  triangulated and the triangles merged into convex polygons (Hertel-Mehlhorn), each
+  extruded over the slab. No material is added or lost, so holes keep their size;
+* anything else goes to pybullet's **V-HACD**, which approximates.
+
+The pieces are in the part's body frame: the design frame moved to the centre of mass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..optional import pybullet, quiet_stdout
+
+
+@dataclass(frozen=True)
+class Pieces:
+    """Convex pieces (each a vertex array, body frame, mm) and how they were made."""
+
+    hulls: tuple[np.ndarray, ...]
+    method: str                   # "convex", "prisms" or "vhacd"
+
+    def to_obj(self) -> str:
+        """A Wavefront OBJ with one object per piece: pybullet makes a compound of hulls."""
+        lines, base = [], 1
+        for k, v in enumerate(self.hulls):
+            lines.append(f"o piece_{k}")
+            lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
+            # a fan is enough: pybullet takes each object's convex hull
+            lines += [f"f {base} {base + i} {base + i + 1}" for i in range(1, len(v) - 1)]
+            base += len(v)
+        return "\n".join(lines) + "\n"
+
+
+def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, solid, work_dir,
+                  fit_holes: tuple = (), others: tuple | None = ()) -> Pieces:
+    """Decompose a closed mesh (design frame) into convex pieces about ``center``.
+
+    Holes are filled where that changes no contact: a hole of one of ``fit_holes`` (the
+    part's designed fits, as (point, axis, radius)), because the simulation models a
+    fit as a joint (see :mod:`archimedes.sim.cell`) and a peg never collides with its
+    hole; and a hole that none of ``others`` (the other parts' solids) reaches into in
+    the design. A hole something passes through loosely is kept, exactly.
+
+    With ``others=None`` (fixtures, trays) every hole is kept, opened out to its
+    bounding rectangle: that only takes material away from a pocket's wall, which
+    holds nothing (pockets are clearance), and a rectangle costs Bullet four
+    pieces where a round hole costs dozens.
+    """
+    import trimesh
+
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    hull = mesh.convex_hull
+    if hull.volume - abs(mesh.volume) <= 1e-6 * max(hull.volume, 1e-12):
+        return Pieces((np.asarray(hull.vertices) - center,), "convex")
+    for axis in range(3):
+        pieces = _prism_stack(mesh, solid, axis, fit_holes, others)
+        if pieces is not None:
+            return Pieces(tuple(p - center for p in pieces), "prisms")
+    return Pieces(tuple(p - center for p in _vhacd(mesh, work_dir)), "vhacd")
+
+
+def _prism_stack(mesh, solid, axis: int, fit_holes, others) -> list[np.ndarray] | None:
+    """Exact convex pieces if the mesh is a stack of prisms along design ``axis``."""
+    n = mesh.face_normals[:, axis]
+    if not np.all((np.abs(n) < 1e-6) | (np.abs(n) > 1 - 1e-6)):
+        return None
+    levels = np.unique(np.round(mesh.vertices[:, axis], 6))
+    # turn the axis onto z so that manifold3d slices across it
+    perm = {0: (1, 2, 0), 1: (2, 0, 1), 2: (0, 1, 2)}[axis]
+    back = np.argsort(perm)
+    rot = np.eye(3)[list(perm)]                         # design -> sliced frame
+    m = np.eye(4)
+    m[:3, :3] = rot
+    turned = solid.transform(m[:3, :].tolist()) if axis != 2 else solid
+    out = []
+    for lo, hi in zip(levels[:-1], levels[1:]):
+        section = turned.slice(float((lo + hi) / 2))
+        polys = [np.asarray(p, float) for p in section.to_polygons()]
+        if others is None:
+            polys = _open_holes(polys)
+        polys = [p for p in polys if not _fillable(p, lo, hi, m, back, fit_holes, others)]
+        if not polys:
+            continue
+        for poly in convex_polygons(polys):
+            ring = np.concatenate([np.c_[poly, np.full(len(poly), lo)], np.c_[poly, np.full(len(poly), hi)]])
+            out.append(ring[:, back])
+    return out or None
+
+
+def _open_holes(polys: list[np.ndarray]) -> list[np.ndarray]:
+    import manifold3d as mf
+
+    outlines = [p for p in polys if _signed_area(p) > 0]
+    holes = [p for p in polys if _signed_area(p) < 0]
+    if not holes:
+        return polys
+    region = mf.CrossSection([p.tolist() for p in outlines], mf.FillRule.Positive)
+    for h in holes:
+        (x0, y0), (x1, y1) = h.min(axis=0), h.max(axis=0)
+        region = region - mf.CrossSection.square((x1 - x0, y1 - y0)).translate((x0, y0))
+    return [np.asarray(p, float) for p in region.to_polygons()]
+
+
+def _signed_area(ring: np.ndarray) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y)) / 2
+
+
+def _fillable(ring: np.ndarray, lo: float, hi: float, turn, back, fit_holes, others) -> bool:
+    """Whether ``ring`` (sliced frame) is a hole (clockwise) that may be filled."""
+    import manifold3d as mf
+
+    if _signed_area(ring) >= 0:
+        return False                                   # counter-clockwise: an outline
+    if _is_fit_hole(ring, (lo + hi) / 2, back, fit_holes):
+        return True
+    if others is None:
+        return False
+    plug = mf.Manifold.extrude(mf.CrossSection([ring[::-1].tolist()]), float(hi - lo)).translate((0, 0, float(lo)))
+    plug = plug.transform(np.linalg.inv(turn)[:3, :].tolist())
+    return all((plug ^ other).volume() <= 1e-6 for other in others)
+
+
+def _is_fit_hole(ring: np.ndarray, level: float, back, fit_holes) -> bool:
+    centre = np.r_[ring.mean(axis=0), level][back]
+    radius = float(np.linalg.norm(ring - ring.mean(axis=0), axis=1).mean())
+    for point, axis, r in fit_holes:
+        rel = centre - np.asarray(point, float)
+        a = np.asarray(axis, float)
+        if np.linalg.norm(rel - (rel @ a) * a) < 0.05 and abs(radius - r) < 0.1:
+            return True
+    return False
+
+
+def convex_polygons(polygons: list[np.ndarray]) -> list[np.ndarray]:
+    """Split a region (CCW outlines and CW holes) into convex polygons: manifold3d's
+    triangulation, then Hertel-Mehlhorn (drop each diagonal whose removal keeps both
+    neighbours convex). At most four times the optimal number of pieces."""
+    import manifold3d as mf
+
+    polygons = [_drop_collinear(p) for p in polygons]
+    points = np.concatenate(polygons)
+    tris = np.asarray(mf.triangulate([p.tolist() for p in polygons]), np.int64)
+    polys: dict[int, list[int]] = {k: list(t) for k, t in enumerate(tris)}
+    edge_of: dict[tuple[int, int], int] = {}
+    for k, t in polys.items():
+        for i in range(3):
+            edge_of[(t[i], t[(i + 1) % 3])] = k
+    for (a, b) in sorted(edge_of):
+        ka, kb = edge_of.get((a, b)), edge_of.get((b, a))
+        if ka is None or kb is None or ka == kb:
+            continue
+        merged = _merge(polys[ka], polys[kb], a, b)
+        if not _convex(points[merged]):
+            continue
+        del polys[kb]
+        polys[ka] = merged
+        for i in range(len(merged)):
+            edge_of[(merged[i], merged[(i + 1) % len(merged)])] = ka
+        edge_of.pop((a, b), None)
+        edge_of.pop((b, a), None)
+    return [points[p] for _, p in sorted(polys.items())]
+
+
+def _drop_collinear(ring: np.ndarray) -> np.ndarray:
+    """The ring without vertices on a straight edge (a slice puts one on every face
+    diagonal it crosses)."""
+    prev, nxt = ring - np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0) - ring
+    cross = prev[:, 0] * nxt[:, 1] - prev[:, 1] * nxt[:, 0]
+    scale = np.linalg.norm(prev, axis=1) * np.linalg.norm(nxt, axis=1)
+    keep = np.abs(cross) > 1e-7 * np.maximum(scale, 1e-300)
+    return ring[keep] if keep.sum() >= 3 else ring
+
+
+def _merge(p: list[int], q: list[int], a: int, b: int) -> list[int]:
+    """Join polygon ``p`` (with edge a->b) and ``q`` (with edge b->a) across that edge."""
+    i = p.index(b)
+    p = p[i:] + p[:i]                 # b ... a
+    j = q.index(a)
+    q = q[j:] + q[:j]                 # a ... b
+    return p + q[1:-1]
+
+
+def _convex(ring: np.ndarray) -> bool:
+    d = np.roll(ring, -1, axis=0) - ring
+    cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
+    scale = np.linalg.norm(d, axis=1) * np.linalg.norm(np.roll(d, -1, axis=0), axis=1)
+    return bool(np.all(cross >= -1e-7 * scale))
+
+
+def _vhacd(mesh, work_dir) -> list[np.ndarray]:
+    """pybullet's V-HACD, through files in ``work_dir``."""
+    import trimesh
+
+    p = pybullet()
+    src, dst = work_dir / "vhacd_in.obj", work_dir / "vhacd_out.obj"
+    mesh.export(src)
+    with quiet_stdout():
+        p.vhacd(str(src), str(dst), str(work_dir / "vhacd.log"), resolution=400000, concavity=0.0005)
+    scene = trimesh.load(dst, force="scene", process=False, split_object=True, group_material=False)
+    return [np.asarray(g.vertices) for g in scene.geometry.values()]

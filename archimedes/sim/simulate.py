@@ -1,0 +1,179 @@
+"""``archimedes simulate``: run a compiled plan in the pybullet cell and judge it.
+
+Given a run directory (``archimedes run``'s output) or a plan file, it rebuilds the
+compilation (the same layout, grasps and vision fits the programs were made with),
+builds the cell, runs the chosen program (the ``sim`` program, or the V+ program
+through :mod:`.vplus`) and writes, atomically:
+
+* ``sim/log.json``: per step, every action and every part's pose error;
+* ``sim/step_NN.png``: a key frame at the end of each step;
+* the animation (``sim/assembly.gif`` unless ``--gif`` says otherwise);
+* and returns the one-line verdict.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..fileio import atomic_write
+from .cell import Cell, SimError
+from .execute import Runner, StepFailed, run_sim_program
+from .program import parse_program
+
+
+@dataclass
+class Outcome:
+    ok: bool
+    verdict: str
+    log: dict
+    files: list[str]
+
+
+def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "sim",
+             out_dir: Path | None = None, gif: Path | None = None, program_text: str | None = None,
+             fixtures: dict | None = None, frames: bool = True, cross_check: bool = True) -> Outcome:
+    """Simulate ``plan``; ``program_text`` is the program to run (generated from the plan
+    when not given)."""
+    from ..compiler.compile import Compilation
+    from ..compiler.skeleton import registry
+
+    comp = Compilation(plan, asm, modeler, cell_desc, params)
+    if program not in ("sim", "vplus"):
+        raise InputError(f"unknown program kind '{program}' (use sim or vplus)", "--program")
+    target = registry()[program]
+    if program_text is None:
+        program_text = "\n".join(target.generate(comp.actions(target))) + "\n"
+    else:
+        comp.actions(target)                      # the compilation's locations, for the log
+    meshes = fixtures or {}
+    sim_cfg = cell_desc.data.get("simulation", {})
+    with tempfile.TemporaryDirectory(prefix="archimedes-sim-") as work:
+        cell = Cell(comp, Path(work), meshes)
+        try:
+            runner = Runner(cell, float(sim_cfg.get("tolerance_mm", 0.5)), float(sim_cfg.get("tolerance_deg", 2.0)))
+            recorder = None
+            if frames and out_dir is not None:
+                from .record import Recorder
+
+                recorder = Recorder(cell, runner)
+            failure = None
+            try:
+                if program == "sim":
+                    run_sim_program(parse_program(program_text, f"{asm.name}.sim"), runner)
+                else:
+                    from .vplus import run_vplus
+
+                    run_vplus(program_text, runner, f"{asm.name}.v2")
+            except StepFailed as exc:
+                failure = exc
+            except SimError as exc:
+                failure = StepFailed(runner.current.index if runner.current else 0, str(exc))
+            log = _log(plan, comp, cell, runner, program, failure)
+            if cross_check:
+                log["toppling_cross_check"] = toppling_cross_check(plan, asm, modeler, params, runner)
+            files = []
+            if recorder is not None:
+                files = recorder.write(out_dir, gif)
+        finally:
+            cell.close()
+    verdict = _verdict(asm.name, program, runner, failure, cell)
+    log["verdict"] = verdict
+    if out_dir is not None:
+        path = Path(out_dir) / "log.json"
+        atomic_write(path, json.dumps(log, indent=2, sort_keys=True) + "\n")
+        files.insert(0, str(path))
+    return Outcome(failure is None, verdict, log, files)
+
+
+def fixture_meshes(plan: dict, plan_dir: Path) -> dict:
+    """The plan's fixtures as meshes (design frame), read from the STL files beside it."""
+    import trimesh
+
+    out = {}
+    for f in plan["fixtures"]:
+        path = Path(plan_dir) / (f.get("stl") or f"{f['name']}.stl")
+        if not path.is_file():
+            raise InputError(f"the plan's fixture {f['name']} has no STL file here", str(path))
+        mesh = trimesh.load(path, force="mesh")           # STL is a triangle soup: merge it
+        out[f["name"]] = (np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
+    return out
+
+
+def _log(plan, comp, cell, runner, program, failure) -> dict:
+    steps = [s.to_data() for s in runner.steps]
+    final = runner.steps[-1].poses if runner.steps else {}
+    worst_mm = max((v["position_mm"] for v in final.values()), default=0.0)
+    worst_deg = max((v["angle_deg"] for v in final.values()), default=0.0)
+    return {"schema": "archimedes.simlog/1", "assembly": plan["assembly"], "program": program,
+            "ok": failure is None, "failed_step": failure.step if failure else None,
+            "reason": failure.reason if failure else None,
+            "sim_time_s": round(cell.time, 3), "steps": steps,
+            "final": {"parts": final, "worst_position_mm": worst_mm, "worst_angle_deg": worst_deg},
+            "fits": {"engaged": len(cell.lateral_corrections),
+                     "designed": len(cell.fits),
+                     "lateral_correction_max_mm": max((c["lateral_mm"] for c in cell.lateral_corrections), default=0.0),
+                     "corrections": cell.lateral_corrections},
+            "collision_shapes": {n: sp.pieces for n, sp in sorted(cell.parts.items())},
+            "welds": sorted(cell.welded)}
+
+
+def _verdict(name, program, runner, failure, cell) -> str:
+    if failure is not None:
+        s = runner.plan_steps.get(failure.step)
+        what = f"{s['operator']} {' '.join(s['moving'] or s['base'])}" if s else "setup"
+        return f"FAIL {name} ({program}): step {failure.step} ({what}): {failure.reason}"
+    final = runner.steps[-1].poses if runner.steps else {}
+    mm = max((v["position_mm"] for v in final.values()), default=0.0)
+    deg = max((v["angle_deg"] for v in final.values()), default=0.0)
+    return (f"OK {name} ({program}): {len(runner.steps)} steps, {len(final)} parts within "
+            f"{runner.tol_mm:g} mm and {runner.tol_deg:g} deg of design (worst {mm:.3f} mm, {deg:.2f} deg), "
+            f"{cell.time:.1f} s of cell time")
+
+
+def toppling_cross_check(plan, asm, modeler, params, runner) -> dict:
+    """Compare the toppling rule's verdict on each simulated state with the physics."""
+    from ..expert.evaluate import Evaluator
+    from ..relations import analyze
+
+    sequence = []
+    for s in plan["steps"]:
+        if s["operator"] == "weld":
+            sequence.append(f"weld:{s['weld']['name']}")
+        elif s["operator"] != "join":
+            sequence += [p for p in s["moving"] if p not in sequence]
+    from ..expert.evaluate import ORIENTATIONS
+
+    up = tuple(plan["steps"][0]["orientation"]["up"]) if plan["steps"] else (0.0, 0.0, 1.0)
+    orientation = next((k for k, v in ORIENTATIONS.items() if np.allclose(v, up)), "+z")
+    rel = analyze(asm, modeler)
+    fixtures = []
+    if plan["fixtures"]:
+        from ..planner.fixtures import FixtureDesign
+
+        fixtures = [FixtureDesign(f["name"], f["kind"], tuple(f["up"]), dict(f["pockets"]), tuple(f["holds"]))
+                    for f in plan["fixtures"]]
+    ev = Evaluator(asm, rel, modeler, params, fixtures=fixtures)
+    result = ev.evaluate(sequence, orientation, stop_at_failure=False)
+    toppled_by_rule = {}
+    for r in result.steps:
+        for inf in r.infeasible:
+            if inf["kind"].startswith("toppl"):
+                toppled_by_rule[r.item] = inf["reason"]
+    rows, disagree = [], []
+    for log in runner.steps:
+        s = runner.plan_steps[log.index]
+        items = s["moving"] or s["base"]
+        rule_unstable = [p for p in items if p in toppled_by_rule]
+        fell = [p for p in log.moved_while_settling]
+        row = {"step": log.index, "rule": "unstable" if rule_unstable else "stable",
+               "physics": "moved" if fell else "stood", "moved": fell}
+        if bool(rule_unstable) != bool(fell):
+            disagree.append(row)
+        rows.append(row)
+    return {"steps": rows, "disagreements": disagree}
