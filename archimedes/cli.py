@@ -277,20 +277,26 @@ def _compile(plan, asm, args, out_dir, targets):
                         out_dir, args.targets or ())
 
 
-def cmd_compile(args) -> int:
+def _plan_assembly(plan: dict, plan_path, given: str | None):
+    """The assembly a plan was made for: ``given``, else the plan's source file (or one
+    of that name beside the plan), else the library entry of the plan's name."""
     from pathlib import Path
 
     from .errors import InputError
     from .model import load_assembly
 
-    plan = _read_plan(args.plan)
     source = Path(plan.get("source", ""))
     if not source.is_file():
-        source = Path(args.plan).parent / source.name if source.name else source
+        source = Path(plan_path).parent / source.name if source.name else source
     try:
-        asm = load_assembly(args.assembly or (source if source.is_file() else plan["assembly"]))
+        return load_assembly(given or (source if source.is_file() else plan["assembly"]))
     except InputError as exc:
-        raise InputError(f"cannot find the plan's assembly ({exc.message}); give --assembly", args.plan) from None
+        raise InputError(f"cannot find the plan's assembly ({exc.message}); give --assembly", str(plan_path)) from None
+
+
+def cmd_compile(args) -> int:
+    plan = _read_plan(args.plan)
+    asm = _plan_assembly(plan, args.plan, args.assembly)
     targets = [t for x in args.target for t in x.split(",") if t]
     result = _compile(plan, asm, args, args.out, targets)
     for name, files in result["targets"].items():
@@ -322,13 +328,55 @@ def cmd_run(args) -> int:
     summary = {"assembly": asm.name, "steps": len(plan["steps"]), "cost": plan["cost"],
                "fixtures": [f["name"] for f in plan["fixtures"]],
                "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in compiled["targets"].items()},
-               "simulation": "not run (issue 7)"}
-    atomic_write(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
+               "simulation": "not run (--no-simulate)"}
     print(format_plan(plan))
     for name, files in compiled["targets"].items():
         print(f"{name}: " + ", ".join(str(Path(f).relative_to(out)) for f in files))
-    print(f"wrote {out}/ (plan.yaml, layout.png, summary.json and the programs)")
-    return 0
+    status = 0
+    if not args.no_simulate and "sim" in targets:
+        outcome = _simulate(plan, asm, args, out, "sim", out / "sim", None,
+                            (out / f"{asm.name}.sim").read_text(encoding="utf-8"))
+        summary["simulation"] = outcome.verdict
+        summary["simulation_ok"] = outcome.ok
+        print(outcome.verdict)
+        status = 0 if outcome.ok else 4
+    atomic_write(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
+    print(f"wrote {out}/ (plan.yaml, layout.png, summary.json, the programs"
+          + (", sim/)" if "simulation_ok" in summary else ")"))
+    return status
+
+
+def _simulate(plan, asm, args, plan_dir, program, out_dir, gif, text):
+    from .compiler.workcell import load_workcell
+    from .modeler import ManifoldModeler
+    from .sim.simulate import fixture_meshes, simulate
+
+    _, _, params = _rules_setup(args)
+    return simulate(plan, asm, ManifoldModeler(asm), load_workcell(args.workcell), params, program,
+                    out_dir, gif, text, fixture_meshes(plan, plan_dir), frames=not args.no_frames)
+
+
+def cmd_simulate(args) -> int:
+    """Run a plan's program in the pybullet cell; exit 4 when a step fails."""
+    from pathlib import Path
+
+    from .errors import InputError
+
+    src = Path(args.plan)
+    plan_file = src / "plan.yaml" if src.is_dir() else src
+    if src.is_dir() and not plan_file.is_file():
+        raise InputError("no plan.yaml in this directory (give a run directory or a plan file)", str(src))
+    plan = _read_plan(str(plan_file))
+    asm = _plan_assembly(plan, plan_file, args.assembly)
+    ext = {"sim": "sim", "vplus": "v2"}[args.program]
+    program_file = plan_file.parent / f"{asm.name}.{ext}"
+    text = program_file.read_text(encoding="utf-8") if program_file.is_file() else None
+    out = Path(args.out) if args.out else plan_file.parent / ("sim" if args.program == "sim" else f"sim-{args.program}")
+    outcome = _simulate(plan, asm, args, plan_file.parent, args.program, out,
+                        Path(args.gif) if args.gif else None, text)
+    print(outcome.verdict)
+    print(f"wrote {out}/ (log.json" + (", key frames and the animation)" if not args.no_frames else ")"))
+    return 0 if outcome.ok else 4
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -407,8 +455,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
     p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
     p.add_argument("--targets", action="append", metavar="DIR", help="a directory of extra target folders")
+    p.add_argument("--no-simulate", action="store_true", help="do not run the sim program in the pybullet cell")
+    p.add_argument("--no-frames", action="store_true", help="simulate without key frames and the animation")
     rule_options(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("simulate", help="run a plan's program in the pybullet workcell and check the result")
+    p.add_argument("plan", metavar="PLAN_OR_RUN_DIR", help="a run directory (from archimedes run) or a plan file")
+    p.add_argument("--program", choices=("sim", "vplus"), default="sim",
+                   help="the program to execute: the sim program or the V+ program (default sim)")
+    p.add_argument("--gif", help="where to write the animation (default OUT/assembly.gif)")
+    p.add_argument("--out", help="output directory (default: sim/ or sim-vplus/ beside the plan)")
+    p.add_argument("--no-frames", action="store_true", help="no key frames, no animation")
+    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
+    rule_options(p)
+    p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

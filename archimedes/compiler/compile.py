@@ -60,7 +60,8 @@ class Compilation:
         for s in plan["steps"]:
             for p in s["moving"]:
                 order.append(p)
-                up_of[p] = tuple(s["orientation"]["up"])
+                if s["operator"] != "join":          # a join moves parts already built
+                    up_of[p] = tuple(s["orientation"]["up"])
         for p in asm.names:
             if p not in up_of:                       # the base part, never moved onto anything
                 up_of[p] = tuple(plan["orientation"]["up"])
@@ -96,16 +97,17 @@ class Compilation:
             if part.category in VISION_CATEGORIES:
                 self.fits[p] = precompute(p, features_of(part))
 
-    def frame(self, up: tuple, station=None) -> np.ndarray:
-        """cell_from_design for the assembly standing with ``up`` up on ``station``."""
+    def frame(self, up: tuple, station=None, parts: tuple | None = None) -> np.ndarray:
+        """cell_from_design for the assembly (or just ``parts``, a subassembly built on a
+        station of its own) standing with ``up`` up on ``station``."""
         station = self.station if station is None else np.asarray(station, float)
-        key = (up, tuple(station))
+        key = (up, tuple(station), parts)
         if key not in self._frames:
             s = next(st for st in self.plan["steps"] if tuple(st["orientation"]["up"]) == up) \
                 if any(tuple(st["orientation"]["up"]) == up for st in self.plan["steps"]) else None
             rot = np.array(s["orientation"]["rotation"] if s else self.plan["orientation"]["rotation"], float)
-            verts = np.concatenate([p.design_vertices for p in self.asm.parts.values()]) @ rot.T
-            lift = sum(self._fixture_height(f) for f in self.plan["fixtures"] if tuple(f["up"]) == up)
+            verts = np.concatenate([self.asm.parts[p].design_vertices for p in (parts or self.asm.names)]) @ rot.T
+            lift = 0.0 if parts else sum(self._fixture_height(f) for f in self.plan["fixtures"] if tuple(f["up"]) == up)
             centre = np.array([(verts[:, 0].min() + verts[:, 0].max()) / 2,
                                (verts[:, 1].min() + verts[:, 1].max()) / 2, verts[:, 2].min() - lift])
             m = np.eye(4)
@@ -113,6 +115,14 @@ class Compilation:
             m[:3, 3] = station - centre
             self._frames[key] = m
         return self._frames[key]
+
+    def part_frame(self, p: str) -> np.ndarray:
+        """cell_from_design where part ``p`` is placed: on its subassembly's station."""
+        sub = self.part_sub.get(p)
+        station = self.station_of.get(sub, self.station)
+        if sub is None or np.allclose(station, self.station):
+            return self.frame(self.up[p], station)
+        return self.frame(self.up[p], station, tuple(q for q in self.asm.names if self.part_sub.get(q) == sub))
 
     def _fixture_height(self, f: dict) -> float:
         """How far a fixture lifts the assembly's lowest point off the table: a nest
@@ -129,7 +139,7 @@ class Compilation:
         return np.array([xy[0], xy[1], top])
 
     def _place(self, p) -> np.ndarray:
-        return self._top(p, self.frame(self.up[p], self.station_of.get(self.part_sub.get(p), self.station)))
+        return self._top(p, self.part_frame(p))
 
     def _pick(self, p) -> np.ndarray:
         slot = self.layout.slots[p]
@@ -211,20 +221,32 @@ class Compilation:
     def _join(self, target, s, loc) -> dict:
         """Bring the built subassembly from its station onto the base, along the join."""
         moving = s["moving"]
-        built_at = self.station_of.get(self.part_sub.get(moving[0]), self.station)
-        built_up = tuple(self.up[moving[0]])
         lead = max(moving, key=lambda p: float(self.asm.parts[p].design_vertices[:, 2].max()))
         g = self.grasps[lead]
-        pick = self._top(lead, self.frame(built_up, built_at)) - [0, 0, g.grip_depth]
+        pick = self._top(lead, self.part_frame(lead)) - [0, 0, g.grip_depth]
         place = self._top(lead, self.frame(tuple(s["orientation"]["up"]))) - [0, 0, g.grip_depth]
         t = self.cell.tools[g.tool]
         return {"action": "join", "index": s["index"] + 1, "moving": ", ".join(moving),
                 "base": ", ".join(s["base"]), "part": lead,
                 "pick": loc("pick", "sub_" + lead, pick, tool=g.tool),
-                "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR,
+                "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR, "search_from": SEARCH_FROM,
                 "grip_io": t.get("io_close", t.get("io_on", 1)), "release_io": t.get("io_open", t.get("io_off", 2)),
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
                 "tool": f"t_{g.tool}"}
+
+    def _clearance(self, p) -> float:
+        """How far above its seat a part's approach starts: ``CLEAR``, or more when a part
+        already placed under its footprint stands taller (a spacer onto a long rod must
+        come in above the rod's top, or it sweeps the rod over)."""
+        frame = self.part_frame(p)
+        mine = apply(frame, self.asm.parts[p].design_vertices)
+        lo, hi = mine[:, :2].min(axis=0) - 1.0, mine[:, :2].max(axis=0) + 1.0
+        top = -np.inf
+        for q in self.order[: self.order.index(p)]:
+            v = apply(frame, self.asm.parts[q].design_vertices)
+            if np.all(v[:, :2].min(axis=0) <= hi) and np.all(v[:, :2].max(axis=0) >= lo):
+                top = max(top, float(v[:, 2].max()))
+        return round(max(CLEAR, top - float(mine[:, 2].min()) + 5.0), 1)
 
     def _part_moves(self, target, operator, index, parts, base, loc, tool) -> list[dict]:
         out = []
@@ -237,14 +259,14 @@ class Compilation:
                 out.append({"action": "vision", "index": index + 1, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
                             "pick": loc("pick", p, pick, tool=g.tool)})
             items.append({"part": p, "pick": loc("pick", p, pick, tool=g.tool),
-                          "place": loc("place", p, place, tool=g.tool)})
+                          "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})
         t = self.cell.tools[self.grasps[parts[0]].tool]
         grip = t.get("io_close", t.get("io_on", 1))
         release = t.get("io_open", t.get("io_off", 2))
         kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
         step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0],
                 "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
-                "clear": CLEAR, "search_from": SEARCH_FROM, "grip_io": grip, "release_io": release,
+                "clear": items[0]["clear"], "search_from": SEARCH_FROM, "grip_io": grip, "release_io": release,
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
                 "search_speed": self.cell.data["force_sensor"]["search_speed_mm_s"],
                 "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}

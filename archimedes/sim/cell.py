@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import math
 import zlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -89,16 +89,7 @@ class SimPart:
     pieces: str                      # how its collision shape was made
     tray: np.ndarray                 # 4x4 cell pose of the design frame, in the tray
     spin_axis: np.ndarray | None = None   # design axis of revolution, if it is a round part
-
-
-@dataclass
-class Event:
-    """Something the cell reports: a stop, an engagement, a weld spot, a failure."""
-
-    kind: str
-    part: str | None
-    text: str
-    data: dict = field(default_factory=dict)
+    hulls: tuple = ()                # its convex pieces (body frame, mm): link -1, 0, 1, ...
 
 
 class Cell:
@@ -114,7 +105,6 @@ class Cell:
         self.robot = comp.robot
         self.work_dir = Path(work_dir)
         self.time = 0.0
-        self.events: list[Event] = []
         self.tool: str | None = None
         self.held: tuple[str, int, np.ndarray] | None = None     # part, constraint, tcp_from_body
         self.engaged: dict[tuple[str, str], int] = {}
@@ -147,11 +137,8 @@ class Cell:
         v, f = np.asarray(vertices, float), np.asarray(faces, np.int64)
         centre = trimesh.Trimesh(v, f, process=False).bounds.mean(axis=0)
         pieces = convex_pieces(v, f, centre, arrays_to_manifold(v, f), self.work_dir, others=None)
-        obj = self.work_dir / f"static_{name}.obj"
-        obj.write_text(pieces.to_obj())
-        col = self._call(p.createCollisionShape, p.GEOM_MESH, fileName=str(obj), meshScale=[S] * 3)
         vis = self._visual(v - centre, f, color)
-        body = self._call(p.createMultiBody, 0, col, vis, basePosition=(centre * S).tolist())
+        body = self._rigid_body(pieces, 0.0, vis, (centre * S).tolist(), [0, 0, 0, 1])
         self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
         return body
 
@@ -166,12 +153,14 @@ class Cell:
                           indices=list(range(len(verts))), normals=normals.tolist(),
                           rgbaColor=[*color, alpha], specularColor=[0.2, 0.2, 0.2])
 
-    def _box(self, lo, hi, color, collide=True):
+    def _box(self, lo, hi, color, collide=True, lift=0.0):
+        """A fixed box; ``lift`` raises only its drawing (mm), against z-fighting."""
         p = self.p
         lo, hi = np.asarray(lo, float) * S, np.asarray(hi, float) * S
         half = ((hi - lo) / 2).tolist()
         col = self._call(p.createCollisionShape, p.GEOM_BOX, halfExtents=half) if collide else -1
-        vis = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=half, rgbaColor=[*color, 1])
+        vis = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=half, rgbaColor=[*color, 1],
+                         visualFramePosition=[0, 0, lift * S])
         body = self._call(p.createMultiBody, 0, col, vis, basePosition=((lo + hi) / 2).tolist())
         if collide:
             self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
@@ -187,7 +176,7 @@ class Cell:
         tray = self.cell.data["tray"]
         c = np.array(tray["corner"], float)
         self.tray_body = self._box((c[0], c[1], -0.5), (c[0] + tray["size"][0], c[1] + tray["size"][1], 0.0),
-                                   (0.25, 0.32, 0.40))
+                                   (0.32, 0.40, 0.50), lift=0.3)
         # kit holes: a 2 mm collar round each part the grasp planner put in a hole
         kit = None
         for name, g in comp.grasps.items():
@@ -215,7 +204,7 @@ class Cell:
     def _tray_pose(self, name) -> np.ndarray:
         """4x4 cell pose of the part's design frame in its tray slot (before any jitter)."""
         comp = self.comp
-        place = comp.frame(comp.up[name], comp.station_of.get(comp.part_sub.get(name), comp.station))
+        place = comp.part_frame(name)
         shift = comp._pick(name) - comp._place(name)
         m = place.copy()
         m[:3, 3] += shift
@@ -248,21 +237,36 @@ class Cell:
             others = tuple(q.solid for q in self.asm.parts.values()
                            if q.name != name and np.all(q.bounds[0] <= hi) and np.all(q.bounds[1] >= lo))
             pieces = convex_pieces(part.design_vertices, part.faces, com, part.solid, self.work_dir, holes, others)
-            obj = self.work_dir / f"{name}.obj"
-            obj.write_text(pieces.to_obj())
-            col = self._call(p.createCollisionShape, p.GEOM_MESH, fileName=str(obj), meshScale=[S] * 3)
             vis = self._visual(part.design_vertices - com, part.faces, part_color(part))
             tray = self._tray_pose(name)
             pos, orn = self._body_pose(self._jitter(name, tray), com)
-            body = self._call(p.createMultiBody, props.mass, col, vis, basePosition=pos, baseOrientation=orn)
+            body = self._rigid_body(pieces, props.mass, vis, pos, orn)
             mu = float(materials.get(part.material, {}).get("friction", 0.5))
             self._call(p.changeDynamics, body, -1, lateralFriction=mu, spinningFriction=0.001,
                        rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05,
                        activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
             self.parts[name] = SimPart(name, body, com, props.mass, pieces.method, tray,
-                                       revolution_axis(part.design_vertices, com))
+                                       revolution_axis(part.design_vertices, com), pieces.hulls)
         # parts touching in the tray at the start are a layout error, not physics
         self.settle(0.3)
+
+    def _rigid_body(self, pieces, mass_g: float, visual: int, pos, orn) -> int:
+        """One rigid body with a link per convex piece (fixed joints), so that a fit can
+        stop the collision of just the pieces that pass through each other (a shank and
+        its bore) and keep the rest (the shoulder the part rests on)."""
+        from scipy.spatial import ConvexHull
+
+        p = self.p
+        shapes = [self._call(p.createCollisionShape, p.GEOM_MESH, vertices=(h * S).tolist()) for h in pieces.hulls]
+        vol = np.array([ConvexHull(h).volume for h in pieces.hulls])
+        mass = mass_g * vol / vol.sum()           # mass 0: a fixed body
+        n = len(shapes) - 1
+        return self._call(p.createMultiBody, float(mass[0]), shapes[0], visual, basePosition=pos, baseOrientation=orn,
+                          linkMasses=mass[1:].tolist(), linkCollisionShapeIndices=shapes[1:],
+                          linkVisualShapeIndices=[-1] * n, linkPositions=[[0, 0, 0]] * n,
+                          linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
+                          linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
+                          linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
 
     def _jitter(self, name, tray) -> np.ndarray:
         """Parts that vision locates lie loose in the tray: a deterministic offset of up
@@ -292,58 +296,50 @@ class Cell:
                                      globalScaling=100.0)
         for link in range(-1, self._call(p.getNumJoints, self.robot_body)):
             self._call(p.setCollisionFilterGroupMask, self.robot_body, link, 0, 0)
-        self.tool_bodies = {}
-        rack = np.array(self.cell.data["tool_changer"]["rack"], float)
-        spacing = self.cell.data["tool_changer"]["spacing"]
-        for k, name in enumerate(self.cell.tools):
-            vis = self._tool_visual(name)
-            body = self._call(p.createMultiBody, 0, -1, vis)
-            self.tool_bodies[name] = body
-            self._place_tool(name, rack + [k * spacing, 0, 60.0], 0.0)
+        self.tool_bodies, self.fingers, self.tool_flange = {}, [], {}
+        for name in self.cell.tools:
+            self.tool_bodies[name] = self._call(p.createMultiBody, 0, -1, self._tool_visual(name))
+            self._place_tool(name, self._rack_of(name), 0.0)
+        if "gripper" in self.cell.tools:
+            finger = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=[1.2 * S, 4 * S, 12 * S],
+                                rgbaColor=[0.80, 0.60, 0.22, 1])
+            self.fingers = [self._call(p.createMultiBody, 0, -1, finger) for _ in range(2)]
 
     def _tool_visual(self, name):
-        """A tool drawn from boxes and cylinders, in the flange frame (z down the tool)."""
+        """A tool drawn from cylinders, in the flange frame (z up the tool); the
+        gripper's fingers are bodies of their own, drawn at the jaw opening."""
         p = self.p
         tcp = self.comp.tcp[name]
         kind = self.cell.tools[name].get("kind", "")
-        shapes, frames, colors = [], [], []
-
-        def add(shape, pos, color, **dims):
-            shapes.append(shape)
-            frames.append((np.array(pos) * S).tolist())
-            colors.append(color)
-            return dims
-
-        body_len = tcp * 0.55
-        kw = []
-        kw.append(add(p.GEOM_CYLINDER, [0, 0, -body_len / 2], [0.2, 0.22, 0.25, 1], radius=14 * S, length=body_len * S))
-        if kind == "two_finger":
-            for side in (-1, 1):
-                kw.append(add(p.GEOM_BOX, [side * 3.5, 0, -(body_len + tcp) / 2 - 1], [0.75, 0.55, 0.2, 1],
-                              halfExtents=[1.2 * S, 5 * S, (tcp - body_len) / 2 * S]))
-        elif kind == "vacuum":
-            kw.append(add(p.GEOM_CYLINDER, [0, 0, -(body_len + tcp) / 2], [0.6, 0.6, 0.62, 1],
-                          radius=1.6 * S, length=(tcp - body_len) * S))
-            kw.append(add(p.GEOM_CYLINDER, [0, 0, -tcp + 1.5], [0.15, 0.15, 0.15, 1], radius=4 * S, length=3 * S))
-        else:
-            kw.append(add(p.GEOM_CYLINDER, [0, 0, -(body_len + tcp) / 2 - 5], [0.55, 0.2, 0.2, 1],
-                          radius=5 * S, length=(tcp - body_len - 10) * S))
-        ids = []
-        for shape, pos, color, dims in zip(shapes, frames, colors, kw):
-            ids.append(self._call(p.createVisualShape, shape, visualFramePosition=pos, rgbaColor=color, **dims))
-        # pybullet's visual arrays want one call; compose a multibody of links instead
-        return ids[0] if len(ids) == 1 else self._compound_visual(shapes, frames, colors, kw)
-
-    def _compound_visual(self, shapes, frames, colors, dims):
-        p = self.p
-        kw = {"shapeTypes": shapes, "visualFramePositions": frames, "rgbaColors": colors,
-              "radii": [d.get("radius", 0.01) for d in dims], "lengths": [d.get("length", 0.01) for d in dims],
-              "halfExtents": [d.get("halfExtents", [0.01] * 3) for d in dims]}
-        return self._call(p.createVisualShapeArray, **kw)
+        grey, dark = [0.2, 0.22, 0.25, 1], [0.15, 0.15, 0.15, 1]
+        body = 0.55 * tcp if kind != "two_finger" else tcp - 24.0
+        parts = [(14.0, body, -body / 2, grey)]                       # radius, length, centre, colour
+        if kind == "vacuum":
+            parts += [(1.6, tcp - body - 3, -(body + tcp - 3) / 2, [0.6, 0.6, 0.62, 1]), (4.0, 3.0, -tcp + 1.5, dark)]
+        elif kind != "two_finger":
+            parts += [(5.0, tcp - body - 8, -(body + tcp - 8) / 2, [0.55, 0.2, 0.2, 1]), (2.0, 8.0, -tcp + 4, dark)]
+        return self._call(p.createVisualShapeArray, shapeTypes=[p.GEOM_CYLINDER] * len(parts),
+                          radii=[r * S for r, *_ in parts], lengths=[ln * S for _, ln, *_ in parts],
+                          visualFramePositions=[[0, 0, c * S] for _, _, c, _ in parts],
+                          rgbaColors=[col for *_, col in parts])
 
     def _place_tool(self, name, flange_xyz, yaw):
         pos = (np.asarray(flange_xyz, float) * S).tolist()
         self._call(self.p.resetBasePositionAndOrientation, self.tool_bodies[name], pos, _quat(rz(yaw)))
+        self.tool_flange[name] = (np.asarray(flange_xyz, float), yaw)
+
+    def _draw_fingers(self):
+        """The gripper's jaws: closed on the part it holds, else open."""
+        if not self.fingers:
+            return
+        flange, yaw = self.tool_flange["gripper"]
+        g = self.comp.grasps.get(self.held[0]) if self.held and self.tool == "gripper" else None
+        half = (g.width / 2 if g else 6.0) + 1.2
+        tip = flange - [0, 0, self.comp.tcp["gripper"] - 11.0]       # jaws reach 1 mm below the grip
+        r = rz(yaw)
+        for side, body in zip((-1, 1), self.fingers):
+            pos = (tip + r @ [side * half, 0, 0]) * S
+            self._call(self.p.resetBasePositionAndOrientation, body, pos.tolist(), _quat(r))
 
     # --- the robot ----------------------------------------------------------------
     def _home(self):
@@ -396,6 +392,7 @@ class Cell:
         if self.tool:
             x, y, z, yaw = self.tcp_pose
             self._place_tool(self.tool, (x, y, z + self.tcp_length()), yaw)
+        self._draw_fingers()
 
     def step(self, n: int = 1):
         for _ in range(n):
@@ -574,7 +571,7 @@ class Cell:
             tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
             if lateral > capture + f.clearance or tilt > 2.0:
                 continue                  # it will meet the rim: the contacts decide
-            self._engage(f, name, other, lateral, tilt)
+            self._engage(f, name, other, rel - axial * axis_o, tilt)
 
     def _at_station(self, name) -> bool:
         if self.held and self.held[0] == name:
@@ -582,10 +579,21 @@ class Cell:
         m = self.design_frame_of(name)
         return bool(np.linalg.norm(m[:3, 3] - self.parts[name].tray[:3, 3]) > 5.0)
 
-    def _engage(self, f: Fit, moving: str, other: str, lateral: float, tilt: float):
+    def _engage(self, f: Fit, moving: str, other: str, offset: np.ndarray, tilt: float):
+        """Make the fit a joint; the compliance takes up the carried part's ``offset``
+        from the axis (the tool's hold moves with it, so nothing is dragged)."""
         p = self.p
         a, b = self.parts[other], self.parts[moving]
-        self._call(p.setCollisionFilterPair, a.body, b.body, -1, -1, 0)
+        lateral = float(np.linalg.norm(offset))
+        if self.held and self.held[0] == moving:
+            name, cons, tcp_from_body = self.held
+            shift = np.eye(4)
+            shift[:3, 3] = -offset
+            tcp = self._tcp_matrix()
+            self.held = (name, cons, np.linalg.inv(tcp) @ shift @ tcp @ tcp_from_body)
+            self.set_tcp(*self.tcp_pose, joints=self.joints)
+        for i, j in self._passing_pieces(other, moving):
+            self._call(p.setCollisionFilterPair, a.body, b.body, i - 1, j - 1, 0)
         # the design relation of the two bodies, free along the axis
         rel = (b.com - a.com) * S
         cons = self._call(p.createConstraint, a.body, -1, b.body, -1, p.JOINT_PRISMATIC, f.axis.tolist(),
@@ -594,8 +602,20 @@ class Cell:
         self.engaged[(f.peg, f.hole)] = cons
         self.lateral_corrections.append({"peg": f.peg, "hole": f.hole, "lateral_mm": round(lateral, 4),
                                          "tilt_deg": round(tilt, 3), "t": round(self.time, 3)})
-        self.events.append(Event("engage", moving, f"{f.peg} enters {f.hole} ({lateral:.3f} mm off the axis, "
-                                 f"taken up by the compliance)", {"lateral_mm": lateral}))
+
+    def _passing_pieces(self, a: str, b: str) -> list[tuple[int, int]]:
+        """The pairs of convex pieces of ``a`` and ``b`` that overlap in the design: the
+        peg's shank in the hole's (filled) bore."""
+        import manifold3d as mf
+
+        pa, pb = self.parts[a], self.parts[b]
+        out = []
+        for i, ha in enumerate(pa.hulls):
+            sa = mf.Manifold.hull_points((ha + pa.com).tolist())
+            for j, hb in enumerate(pb.hulls):
+                if (sa ^ mf.Manifold.hull_points((hb + pb.com).tolist())).volume() > 1e-6:
+                    out.append((i, j))
+        return out
 
     # --- welding --------------------------------------------------------------------
     def fire_weld(self) -> dict:

@@ -29,7 +29,7 @@ class StepLog:
     end_s: float = 0.0
     actions: list[dict] = field(default_factory=list)
     poses: dict = field(default_factory=dict)
-    moved_while_settling: list[str] = field(default_factory=list)
+    moved_while_settling: dict[str, str] = field(default_factory=dict)   # part: toppled | fell
     status: str = "ok"
     reason: str = ""
 
@@ -60,6 +60,7 @@ class Runner:
         self.tol_mm, self.tol_deg, self.settle_s = tolerance_mm, tolerance_deg, settle_s
         self.steps: list[StepLog] = []
         self.current: StepLog | None = None
+        self.settling: StepLog | None = None          # the step being judged
         self.expected: set[str] = set()
         self.joined: set[str] = set()
         self.speed_pct = 50.0
@@ -67,6 +68,7 @@ class Runner:
         self.max_speed = float(params["robot"].get("max_speed_mm_s", 2000.0))
         self.search_speed = float(params["force_sensor"]["search_speed_mm_s"])
         self.plan_steps = {s["index"] + 1: s for s in self.comp.plan["steps"]}
+        self.brought = {p for s in self.comp.plan["steps"] if s["operator"] != "join" for p in s["moving"]}
         self.on_step_end = []
 
     # --- steps --------------------------------------------------------------------
@@ -76,7 +78,8 @@ class Runner:
         if s is None:
             raise SimError(f"the program marks step {index}, which the plan does not have")
         self.current = StepLog(index, s["operator"], " ".join(s["moving"] or s["base"]), self.cell.time)
-        self.expected |= set(s["base"]) | set(s["moving"])
+        # at the station: what has been put there, and base parts no step brings
+        self.expected |= set(s["moving"]) | (set(s["base"]) - self.brought)
         if s["operator"] == "join":
             self.joined |= set(s["moving"]) | set(s["base"])
 
@@ -86,23 +89,28 @@ class Runner:
         step = self.current
         if step is None:
             return
-        self.current = None
+        self.current, self.settling = None, step
         before = {p: self.cell.design_frame_of(p) for p in sorted(self.expected)}
         self.cell.settle(self.settle_s)
         bad = []
         for p in sorted(self.expected):
             got = self.cell.design_frame_of(p)
             want = self.design_pose(p)
-            err = float(np.linalg.norm(got[:3, :3] @ self.cell.parts[p].com + got[:3, 3]
-                                       - (want[:3, :3] @ self.cell.parts[p].com + want[:3, 3])))
+            offset = (got[:3, :3] @ self.cell.parts[p].com + got[:3, 3]
+                      - (want[:3, :3] @ self.cell.parts[p].com + want[:3, 3]))
+            err = float(np.linalg.norm(offset))
             ang, spin = self.angle_error(p, got, want)
             ok = err <= self.tol_mm and ang <= self.tol_deg
-            step.poses[p] = {"position_mm": round(err, 4), "angle_deg": round(ang, 3), "ok": ok}
+            step.poses[p] = {"position_mm": round(err, 4), "angle_deg": round(ang, 3), "ok": ok,
+                             "offset_mm": [round(float(x), 4) + 0.0 for x in offset]}
             if spin is not None:
                 step.poses[p]["spin_deg"] = round(spin, 3)
             drift = float(np.linalg.norm(got[:3, 3] - before[p][:3, 3]))
-            if drift > 0.2 or angle_between(got[:3, :3], before[p][:3, :3]) > 1.0:
-                step.moved_while_settling.append(p)
+            tilt = angle_between(got[:3, :3], before[p][:3, :3])
+            if tilt > self.tol_deg:
+                step.moved_while_settling[p] = "toppled"
+            elif drift > self.tol_mm:
+                step.moved_while_settling[p] = "fell"
             if not ok:
                 bad.append((p, err, ang))
         step.end_s = self.cell.time
@@ -128,12 +136,16 @@ class Runner:
         return math.degrees(math.acos(c)), full
 
     def design_pose(self, part: str) -> np.ndarray:
+        """Where the design puts the part now: in the assembly at the main station (as
+        it stands now), or in its subassembly on that one's station before the join."""
         comp = self.comp
-        if part in self.joined or comp.part_sub.get(part) is None:
+        if part in self.joined or comp.part_sub.get(part) is None or self.at_main(part):
             return comp.frame(self.cell.up_now, comp.station)
-        sub_station = comp.station_of.get(comp.part_sub[part], comp.station)
-        up = self.cell.up_now if np.allclose(sub_station, comp.station) else comp.up[part]
-        return comp.frame(up, sub_station)
+        return comp.part_frame(part)
+
+    def at_main(self, part: str) -> bool:
+        return part in self.joined or bool(np.allclose(
+            self.comp.station_of.get(self.comp.part_sub.get(part), self.comp.station), self.comp.station))
 
     def log(self, kind: str, **data):
         entry = {"t": round(self.cell.time, 3), "action": kind, **data}
@@ -245,9 +257,7 @@ class Runner:
         return q.reshape(-1)
 
     def invert(self, up):
-        parts = sorted(p for p in self.expected if p in self.joined or self.comp.part_sub.get(p) is None
-                       or np.allclose(self.comp.station_of.get(self.comp.part_sub[p], self.comp.station),
-                                      self.comp.station))
+        parts = sorted(p for p in self.expected if self.at_main(p))
         self.cell.invert(tuple(float(x) for x in up), parts)
         self.log("invert", up=[float(x) for x in up], parts=parts)
 

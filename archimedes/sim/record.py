@@ -3,8 +3,8 @@
 Each frame is two TinyRenderer views of the same pybullet world: the whole cell (the
 robot going between the tray, the tool rack and the station) and a close-up that
 follows the tool at the station, where the parts are millimetres across. Frames are
-taken every ``interval_s`` of cell time, so slow guarded moves get more of them than
-fast transfers, plus one at the end of every step.
+taken every ``interval_s`` of cell time, more often while the tool works at the
+station, plus one at the end of every step.
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ CLOSE = (520, 300)
 
 
 class Recorder:
-    def __init__(self, cell, runner, interval_s: float = 0.4):
+    def __init__(self, cell, runner, interval_s: float = 0.6, near_s: float = 0.12):
         self.cell, self.runner = cell, runner
-        self.interval = interval_s
+        self.interval, self.near = interval_s, near_s
         self.next_t = 0.0
         self.frames: list[np.ndarray] = []
         self.keys: list[tuple[int, str, np.ndarray]] = []
@@ -34,12 +34,18 @@ class Recorder:
     def _tick(self, cell):
         if cell.time + 1e-9 < self.next_t:
             return
-        self.next_t = cell.time + self.interval
+        x, y, z, _ = cell.tcp_pose
+        station = cell.comp.station
+        near = np.hypot(x - station[0], y - station[1]) < 40.0 and z < station[2] + 50.0
+        self.next_t = cell.time + (self.near if near else self.interval)
         self.frames.append(self.render(f"t = {cell.time:5.1f} s   {self._caption()}"))
 
     def _caption(self) -> str:
         cur = self.runner.current
-        return f"step {cur.index}: {cur.operator} {cur.items}" if cur else ""
+        if cur:
+            return f"step {cur.index}: {cur.operator} {cur.items}"
+        done = self.runner.settling
+        return f"settling after step {done.index}" if done else ""
 
     def _key(self, runner, step):
         img = self.render(f"after step {step.index}: {step.operator} {step.items}")
@@ -61,7 +67,7 @@ class Recorder:
         cell = self.cell
         cell.pose_robot()
         station = cell.comp.station
-        wide = self._camera((330, 180, 60), 1250, -35, -38, WIDE)
+        wide = self._camera((300, 120, 60), 1900, 150, -42, WIDE)
         close = self._camera(station + [0, 0, 8], 95, -35, -32, CLOSE, fov=40.0)
         frame = np.concatenate([wide, close], axis=1)
         return _caption(frame, caption)

@@ -30,17 +30,6 @@ class Pieces:
     hulls: tuple[np.ndarray, ...]
     method: str                   # "convex", "prisms" or "vhacd"
 
-    def to_obj(self) -> str:
-        """A Wavefront OBJ with one object per piece: pybullet makes a compound of hulls."""
-        lines, base = [], 1
-        for k, v in enumerate(self.hulls):
-            lines.append(f"o piece_{k}")
-            lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in v]
-            # a fan is enough: pybullet takes each object's convex hull
-            lines += [f"f {base} {base + i} {base + i + 1}" for i in range(1, len(v) - 1)]
-            base += len(v)
-        return "\n".join(lines) + "\n"
-
 
 def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, solid, work_dir,
                   fit_holes: tuple = (), others: tuple | None = ()) -> Pieces:

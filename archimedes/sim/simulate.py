@@ -163,16 +163,18 @@ def toppling_cross_check(plan, asm, modeler, params, runner) -> dict:
     toppled_by_rule = {}
     for r in result.steps:
         for inf in r.infeasible:
-            if inf["kind"].startswith("toppl"):
+            if inf["kind"] in ("toppling", "unsupported"):      # the toppling module's verdicts
                 toppled_by_rule[r.item] = inf["reason"]
     rows, disagree = [], []
     for log in runner.steps:
         s = runner.plan_steps[log.index]
         items = s["moving"] or s["base"]
         rule_unstable = [p for p in items if p in toppled_by_rule]
-        fell = [p for p in log.moved_while_settling]
+        fell = dict(sorted(log.moved_while_settling.items()))
+        kinds = set(fell.values())
         row = {"step": log.index, "rule": "unstable" if rule_unstable else "stable",
-               "physics": "moved" if fell else "stood", "moved": fell}
+               "physics": "toppled" if "toppled" in kinds else "fell" if kinds else "stood", "moved": fell,
+               "rule_reason": "; ".join(toppled_by_rule[p] for p in rule_unstable)}
         if bool(rule_unstable) != bool(fell):
             disagree.append(row)
         rows.append(row)

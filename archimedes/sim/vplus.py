@@ -235,7 +235,7 @@ class Interpreter:
             line = raw.strip()
             m = re.match(r"^\.PROGRAM ([\w.]+)\((.*)\)$", line)
             if m:
-                cur = (m.group(1).lower(), [a.strip() for a in m.group(2).split(",") if a.strip()])
+                cur = (m.group(1).lower(), [a.strip() for a in _split_top(m.group(2), ",") if a.strip()])
                 body = []
                 continue
             if line == ".END":
