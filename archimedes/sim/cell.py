@@ -41,6 +41,7 @@ S = 0.1                    # cm per mm
 G = 9810.0 * S             # gravity, cm/s^2
 NEWTON = 1e5               # g cm / s^2 per newton
 DT = 1.0 / 400.0           # physics step, s
+INERTIA_FLOOR = 2.0        # g mm^2, see Cell._inertia_floor
 GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
 
 
@@ -245,6 +246,7 @@ class Cell:
             self._call(p.changeDynamics, body, -1, lateralFriction=mu, spinningFriction=0.001,
                        rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05,
                        activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
+            self._inertia_floor(body)
             self.parts[name] = SimPart(name, body, com, props.mass, pieces.method, tray,
                                        revolution_axis(part.design_vertices, com), pieces.hulls)
         # parts touching in the tray at the start are a layout error, not physics
@@ -267,6 +269,17 @@ class Cell:
                           linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
                           linkInertialFrameOrientations=[[0, 0, 0, 1]] * n, linkParentIndices=[0] * n,
                           linkJointTypes=[p.JOINT_FIXED] * n, linkJointAxis=[[0, 0, 1]] * n)
+
+    def _inertia_floor(self, body: int):
+        """No link's moments of inertia below ``INERTIA_FLOOR``: a 1.5 mm pin has
+        0.1 g mm^2, which lets the solver's residuals spin or tip it. A floor slows
+        how fast a tiny part turns, never where it comes to rest."""
+        p = self.p
+        for link in range(-1, self._call(p.getNumJoints, body)):
+            info = self._call(p.getDynamicsInfo, body, link)
+            if info[0] > 0:
+                inertia = [max(float(x), INERTIA_FLOOR * S * S) for x in info[2]]
+                self._call(p.changeDynamics, body, link, localInertiaDiagonal=inertia)
 
     def _jitter(self, name, tray) -> np.ndarray:
         """Parts that vision locates lie loose in the tray: a deterministic offset of up
@@ -292,10 +305,9 @@ class Cell:
         p = self.p
         urdf = data_dir("knowledge_base") / "scara.urdf"
         base = np.array(self.robot.base, float) * S
+        # the robot is drawn, not collided: posing it for a picture must not touch the physics
         self.robot_body = self._call(p.loadURDF, str(urdf), basePosition=base.tolist(), useFixedBase=True,
-                                     globalScaling=100.0)
-        for link in range(-1, self._call(p.getNumJoints, self.robot_body)):
-            self._call(p.setCollisionFilterGroupMask, self.robot_body, link, 0, 0)
+                                     globalScaling=100.0, flags=p.URDF_IGNORE_COLLISION_SHAPES)
         self.tool_bodies, self.fingers, self.tool_flange = {}, [], {}
         for name in self.cell.tools:
             self.tool_bodies[name] = self._call(p.createMultiBody, 0, -1, self._tool_visual(name))
@@ -518,6 +530,13 @@ class Cell:
         self.set_tcp(*self.tcp_pose, joints=self.joints)
         return name
 
+    def rest(self, names):
+        """Let settled parts sleep (Bullet's deactivation), as an assembly at rest does:
+        a redundant set of fit joints otherwise lets it creep by numerical drift. A part
+        that touches them, or a joint to a moving part, wakes them."""
+        for n in names:
+            self._call(self.p.changeDynamics, self.parts[n].body, -1, activationState=self.p.ACTIVATION_STATE_SLEEP)
+
     def release(self) -> str:
         if not self.held:
             raise SimError(f"the {self.tool} opens holding nothing")
@@ -580,25 +599,34 @@ class Cell:
         return bool(np.linalg.norm(m[:3, 3] - self.parts[name].tray[:3, 3]) > 5.0)
 
     def _engage(self, f: Fit, moving: str, other: str, offset: np.ndarray, tilt: float):
-        """Make the fit a joint; the compliance takes up the carried part's ``offset``
-        from the axis (the tool's hold moves with it, so nothing is dragged)."""
+        """Make the fit a joint. The compliance takes up the carried part's ``offset``
+        from the axis and its tilt (within the RCC's range), and the tool's hold moves
+        with it, so nothing is dragged."""
+        from ..transforms import rotation_between
+
         p = self.p
         a, b = self.parts[other], self.parts[moving]
         lateral = float(np.linalg.norm(offset))
+        mo, mm_ = self.design_frame_of(other), self.design_frame_of(moving)
+        pivot = apply(mm_, f.point[None])[0]
+        turn = np.eye(4)
+        turn[:3, :3] = rotation_between(mm_[:3, :3] @ f.axis, mo[:3, :3] @ f.axis)
+        turn[:3, 3] = pivot - turn[:3, :3] @ pivot - offset          # about the fit point, then across
         if self.held and self.held[0] == moving:
             name, cons, tcp_from_body = self.held
-            shift = np.eye(4)
-            shift[:3, 3] = -offset
             tcp = self._tcp_matrix()
-            self.held = (name, cons, np.linalg.inv(tcp) @ shift @ tcp @ tcp_from_body)
+            self.held = (name, cons, np.linalg.inv(tcp) @ turn @ tcp @ tcp_from_body)
             self.set_tcp(*self.tcp_pose, joints=self.joints)
         for i, j in self._passing_pieces(other, moving):
             self._call(p.setCollisionFilterPair, a.body, b.body, i - 1, j - 1, 0)
-        # the design relation of the two bodies, free along the axis
-        rel = (b.com - a.com) * S
+        # the two bodies as they are once the offset is taken up, free along the axis:
+        # a joint made from their present relation (not the design's) agrees with the
+        # other joints already holding them, so redundant joints do not fight
+        snapped = turn @ self._body_matrix(moving)
+        rel = np.linalg.inv(self._body_matrix(other)) @ snapped
         cons = self._call(p.createConstraint, a.body, -1, b.body, -1, p.JOINT_PRISMATIC, f.axis.tolist(),
-                          rel.tolist(), [0, 0, 0])
-        self._call(p.changeConstraint, cons, maxForce=1000 * NEWTON, erp=0.8)
+                          (rel[:3, 3] * S).tolist(), [0, 0, 0], parentFrameOrientation=_quat(rel[:3, :3]))
+        self._call(p.changeConstraint, cons, maxForce=1000 * NEWTON, erp=0.2)
         self.engaged[(f.peg, f.hole)] = cons
         self.lateral_corrections.append({"peg": f.peg, "hole": f.hole, "lateral_mm": round(lateral, 4),
                                          "tilt_deg": round(tilt, 3), "t": round(self.time, 3)})
