@@ -245,7 +245,7 @@ def test_a_skeleton_naming_an_unknown_field_is_refused():
 
 
 def test_compile_and_run_commands(run_cli, tmp_path):
-    code, out, err = run_cli("run", "pattern_wheel", "--budget", "10", "--out", tmp_path / "run")
+    code, out, err = run_cli("run", "pattern_wheel", "--budget", "10", "--out", tmp_path / "run", "--no-simulate")
     assert code == 0, err
     summary = _json.loads((tmp_path / "run" / "summary.json").read_text())
     assert set(summary["targets"]) == {"vplus", "rapid", "sim", "pert"}

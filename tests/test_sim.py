@@ -1,13 +1,34 @@
-"""The simulation stage's foundations: the SCARA's URDF and the sim program reader."""
+"""The simulation stage: the cell, the executor, the V+ interpreter and their verdicts."""
+
+import copy
+import json
+import math
 
 import numpy as np
 import pytest
+import yaml
 
 from archimedes.compiler.workcell import load_workcell
 from archimedes.errors import InputError
 from archimedes.optional import pybullet, quiet_stdout
 from archimedes.resources import data_dir
 from archimedes.sim import parse_program
+from archimedes.sim.execute import correct
+from archimedes.sim.shapes import convex_polygons
+from archimedes.sim.vplus import Expr, Frame, cell_pose, trans
+
+PATTERN_WHEEL_PARTS = ["base_disk", "top_disk", "pin_1", "pin_2", "pin_3", "pin_4", "arbor",
+                       "cog_1", "cog_2", "cog_3", "cog_4", "wheel", "washer"]
+
+
+@pytest.fixture(scope="module")
+def wheel_run(tmp_path_factory):
+    """``archimedes run pattern_wheel``: plan, compile, simulate with pictures."""
+    from archimedes.cli import main
+
+    out = tmp_path_factory.mktemp("wheel")
+    assert main(["run", "pattern_wheel", "--budget", "5", "--out", str(out)]) == 0
+    return out
 
 
 def test_the_shipped_urdf_matches_the_kinematic_model():
@@ -33,15 +54,15 @@ def test_the_shipped_urdf_matches_the_kinematic_model():
         p.disconnect(cid)
 
 
-def test_the_compiled_sim_program_parses(run_cli, tmp_path):
-    code, _, err = run_cli("run", "pattern_wheel", "--budget", "5", "--out", tmp_path)
-    assert code == 0, err
-    prog = parse_program((tmp_path / "pattern_wheel.sim").read_text(), "pattern_wheel.sim")
+def test_the_compiled_sim_program_parses(wheel_run):
+    prog = parse_program((wheel_run / "pattern_wheel.sim").read_text(), "pattern_wheel.sim")
     picked = [c.args["part"] for c in prog.commands if c.op == "PICK"]
-    assert sorted(picked) == sorted(["base_disk", "top_disk", "pin_1", "pin_2", "pin_3", "pin_4", "arbor",
-                                     "cog_1", "cog_2", "cog_3", "cog_4", "wheel", "washer"])
+    assert sorted(picked) == sorted(PATTERN_WHEEL_PARTS)
     assert sum(c.op == "WELD" for c in prog.commands) == 4
     assert sum(c.op == "GUARDED" for c in prog.commands) == 11      # every insertion and onsertion
+    assert [c.args["n"] for c in prog.commands if c.op == "STEP"] == list(range(1, 9))
+    fits = [c for c in prog.commands if c.op == "VISION_FIT"]
+    assert fits and all(len(c.args["matrix"]) == 4 * c.args["n"] for c in fits)
     assert all(c.args["loc"] in prog.locations for c in prog.commands if "loc" in c.args)
 
 
@@ -51,7 +72,163 @@ def test_the_compiled_sim_program_parses(run_cli, tmp_path):
     ("PROGRAM p\nBEGIN\nFLY away\nEND p\n", "not a sim command: FLY away"),
     ("PROGRAM p\nBEGIN\nEND q\n", "END q closes PROGRAM p"),
     ("PROGRAM p\nBEGIN\n", "no PROGRAM ... END"),
+    ("PROGRAM p\nVISION_FIT a 2 ORIGIN 0 0 MATRIX 1,2,3\nBEGIN\nEND p\n", "has 3 numbers, not 4 x 2"),
 ])
 def test_malformed_sim_programs_are_named(text, message):
     with pytest.raises(InputError, match=message):
         parse_program(text, "bad.sim")
+
+
+# --- the pattern wheel in the cell ------------------------------------------------------
+
+def _final(log):
+    return log["final"]["parts"]
+
+
+def test_the_pattern_wheel_assembles_from_the_sim_program(wheel_run):
+    summary = json.loads((wheel_run / "summary.json").read_text())
+    assert summary["simulation_ok"] is True and summary["simulation"].startswith("OK pattern_wheel (sim)")
+    log = json.loads((wheel_run / "sim" / "log.json").read_text())
+    assert log["ok"] and [s["status"] for s in log["steps"]] == ["ok"] * 8
+    final = _final(log)
+    assert sorted(final) == sorted(PATTERN_WHEEL_PARTS)
+    assert all(v["position_mm"] <= 0.5 and v["angle_deg"] <= 2.0 for v in final.values())
+    # every designed fit was entered, and the compliance had little to take up
+    assert log["fits"]["engaged"] == log["fits"]["designed"] == 16
+    assert log["fits"]["lateral_correction_max_mm"] < 0.1
+    assert set(log["welds"]) == {"disk_weld"}
+    # the vision fits corrected the parts that lay loose in the tray
+    assert sum(a["action"] == "vision_fit" for s in log["steps"] for a in s["actions"]) == 7
+    assert log["toppling_cross_check"]["disagreements"] == []
+
+
+def test_the_simulation_writes_key_frames_and_an_animation(wheel_run):
+    from PIL import Image
+
+    frames = sorted(p.name for p in (wheel_run / "sim").glob("step_*.png"))
+    assert frames == [f"step_{k:02d}.png" for k in range(1, 9)]
+    gif = Image.open(wheel_run / "sim" / "assembly.gif")
+    assert gif.n_frames > 50 and gif.size == (880, 300)
+    # the last key frame shows the wheel (brass) at the station, in the close-up half
+    img = np.asarray(Image.open(wheel_run / "sim" / "step_08.png").convert("RGB")).astype(int)
+    close = img[20:, 360:]
+    brass = (close[..., 0] > 170) & (close[..., 1] > 120) & (close[..., 2] < 110)
+    assert brass.sum() > 2000
+
+
+def test_the_pattern_wheel_assembles_from_the_vplus_program_too(wheel_run, run_cli, tmp_path):
+    code, out, err = run_cli("simulate", wheel_run, "--program", "vplus", "--no-frames", "--out", tmp_path)
+    assert code == 0, err + out
+    assert out.startswith("OK pattern_wheel (vplus): 8 steps, 13 parts within 0.5 mm and 2 deg")
+    log = json.loads((tmp_path / "log.json").read_text())
+    assert log["program"] == "vplus"
+    assert all(v["ok"] for v in _final(log).values())
+    # the V+ program's own vision subroutine did the corrections: parts picked turned
+    # are placed square (a sign error in vis.correct doubles the turn instead)
+    assert max(v["angle_deg"] for v in _final(log).values()) < 2.0
+
+
+def test_simulation_is_deterministic(wheel_run, run_cli, tmp_path):
+    code, _, err = run_cli("simulate", wheel_run, "--out", tmp_path)
+    assert code == 0, err
+    for name in ("log.json", "step_05.png", "assembly.gif"):
+        assert (tmp_path / name).read_bytes() == (wheel_run / "sim" / name).read_bytes(), name
+
+
+def _reordered(wheel_run, tmp_path, order_of):
+    plan = yaml.safe_load((wheel_run / "plan.yaml").read_text())
+    steps = plan["steps"]
+    order = order_of(steps)
+    new = copy.deepcopy(plan)
+    new["steps"] = [copy.deepcopy(steps[i]) for i in order]
+    for k, s in enumerate(new["steps"]):
+        s["index"] = k
+    new["parallel"] = [[k, k + 1] for k in range(len(steps) - 1)]
+    path = tmp_path / "plan.yaml"
+    path.write_text(yaml.safe_dump(new, sort_keys=True))
+    (tmp_path / "nest_plate.stl").write_bytes((wheel_run / "nest_plate.stl").read_bytes())
+    return path
+
+
+def test_a_reversed_plan_fails_at_its_first_step(wheel_run, run_cli, tmp_path):
+    plan = _reordered(wheel_run, tmp_path, lambda steps: list(range(len(steps)))[::-1])
+    code, out, err = run_cli("simulate", plan, "--no-frames")
+    assert code == 4, err
+    first = yaml.safe_load(plan.read_text())["steps"][0]
+    assert out.startswith(f"FAIL pattern_wheel (sim): step 1 ({first['operator']} {first['moving'][0]}): "
+                          f"{first['moving'][0]} ends ")
+    log = json.loads((tmp_path / "sim" / "log.json").read_text())
+    assert log["failed_step"] == 1 and log["steps"][0]["status"] == "failed"
+    # the rules judged the first part as resting on the table; the physics saw it fall
+    row = log["toppling_cross_check"]["disagreements"][0]
+    assert row["step"] == 1 and row["rule"] == "stable" and row["physics"] in ("fell", "toppled")
+
+
+def test_welding_after_the_wheel_fails_at_the_weld(wheel_run, run_cli, tmp_path):
+    def wheel_first(steps):
+        order = list(range(len(steps)))
+        weld = next(i for i, s in enumerate(steps) if s["operator"] == "weld")
+        wheel = next(i for i, s in enumerate(steps) if s["moving"] == ["wheel"])
+        order.remove(weld)
+        order.insert(order.index(wheel) + 1, weld)
+        return order
+
+    plan = _reordered(wheel_run, tmp_path, wheel_first)
+    code, out, err = run_cli("simulate", plan, "--no-frames")
+    assert code == 4, err
+    assert "(weld base_disk top_disk): weld disk_weld spot 1: the beam is stopped by wheel" in out
+
+
+def test_simulate_names_a_missing_run(run_cli, tmp_path):
+    code, out, err = run_cli("simulate", tmp_path)
+    assert code == 2 and "no plan.yaml in this directory" in err and len(err.strip().splitlines()) == 1
+
+
+# --- pieces, the V+ subset -----------------------------------------------------------
+
+def test_convex_pieces_of_a_region_with_holes_cover_it_exactly():
+    t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    outer = np.c_[np.cos(t), np.sin(t)] * 15
+    holes = [(np.c_[np.cos(-t), np.sin(-t)] * 0.76 + c) for c in ([9, 0], [0, 9], [-9, 0], [0, -9])]
+    pieces = convex_polygons([outer] + holes)
+
+    def area(r):
+        return 0.5 * float(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(np.roll(r[:, 0], -1), r[:, 1]))
+
+    assert sum(area(p) for p in pieces) == pytest.approx(area(outer) + sum(area(h) for h in holes), rel=1e-12)
+    for p in pieces:                  # every piece convex and counter-clockwise
+        d = np.roll(p, -1, axis=0) - p
+        assert np.all(d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0] > -1e-9)
+    assert len(pieces) < 4 * 48 * 2
+
+
+def test_vplus_expressions_and_arrays():
+    env = Frame("t.v2", {})
+    env.array("q")[(0,)] = 2.0
+    env.array("q")[(1,)] = 3.0
+    env.array("fit")[(1, 1)] = 0.5
+    assert Expr("-2+3*4/(1+1)", env, "t").value() == pytest.approx(4.0)
+    assert Expr("q[0]*fit[1,1]+LAST(q[])", env, "t").value() == pytest.approx(2.0)
+    assert Expr("ATAN2(1, 1)", env, "t").value() == pytest.approx(45.0)
+    with pytest.raises(InputError, match="not in the subset"):
+        Expr("SQRT(4)", env, "t").value()
+
+
+def test_vplus_locations_point_the_tool_down_turned_the_cell_way():
+    # TRANS(x, y, z, 0, 180, r) is the tool down, turned by -r about the cell's z
+    assert cell_pose(trans(1, 2, 3, 0, 180, 0)) == pytest.approx((1, 2, 3, 0))
+    assert cell_pose(trans(1, 2, 3, 0, 180, -30))[3] == pytest.approx(30)
+    with pytest.raises(Exception, match="straight down"):
+        cell_pose(trans(0, 0, 0, 0, 90, 0))
+
+
+def test_the_vision_correction_matches_the_compile_time_fit():
+    from archimedes.compiler.vision import precompute
+
+    feats = np.array([[1.0, 0], [0, 1], [-1, 0], [0, -1], [0.7, 0.7]])
+    fit = precompute("p", feats)
+    th = math.radians(1.5)
+    r = np.array([[math.cos(th), -math.sin(th)], [math.sin(th), math.cos(th)]])
+    q = (fit.nominal @ r.T + [0.3, -0.2]).reshape(-1)
+    x, y, z, yaw = correct((10.0, 20.0, 5.0, 0.0), fit.matrix, q)
+    assert (x, y, z, yaw) == pytest.approx((10.3, 19.8, 5.0, 1.5), abs=1e-9)
