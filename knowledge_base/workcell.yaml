@@ -21,9 +21,10 @@ workcell:
     vacuum:  {tcp: [0.0, 0.0, 110.0], kind: vacuum, io_on: 3, io_off: 4}
     welder:  {tcp: [0.0, 0.0, 160.0], kind: laser_spot, io_fire: 5}
   tool_changer: {rack: [150.0, 450.0, 100.0], spacing: 80.0, lock_io: 6}   # flange 60 mm above: z + 60
-  compliance: {rcc: true, lateral_mm: 1.0, angular_deg: 1.5}
+  compliance: {rcc: true, lateral_mm: 1.0, angular_deg: 1.5, capture_mm: 0.25}   # capture: chamfer + float
   force_sensor: {guard_threshold_n: 5.0, search_speed_mm_s: 10.0}
   assembly_station: [450.0, 0.0, 0.0]     # where the fixture or the base part sits
   tray: {corner: [250.0, 250.0, 0.0], size: [400.0, 250.0], spacing: 6.0}
   camera: {position: [450.0, 250.0, 600.0], resolution_px: [1280, 1024], pixel_mm: 0.05}
   flipper: {position: [300.0, -300.0, 150.0], io: 7}   # turns a partial assembly over; flange height
+  simulation: {tolerance_mm: 0.5, tolerance_deg: 2.0}   # a part ends this close to its design pose

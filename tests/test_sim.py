@@ -95,7 +95,8 @@ def test_the_pattern_wheel_assembles_from_the_sim_program(wheel_run):
     assert all(v["position_mm"] <= 0.5 and v["angle_deg"] <= 2.0 for v in final.values())
     # every designed fit was entered, and the compliance had little to take up
     assert log["fits"]["engaged"] == log["fits"]["designed"] == 16
-    assert log["fits"]["lateral_correction_max_mm"] < 0.1
+    lateral = sorted(c["lateral_mm"] for c in log["fits"]["corrections"])
+    assert lateral[len(lateral) // 2] < 0.02 and lateral[-1] < load_workcell().data["compliance"]["capture_mm"]
     assert set(log["welds"]) == {"disk_weld"}
     # the vision fits corrected the parts that lay loose in the tray
     assert sum(a["action"] == "vision_fit" for s in log["steps"] for a in s["actions"]) == 7

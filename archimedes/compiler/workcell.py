@@ -109,7 +109,7 @@ def load_workcell(path: str | Path | None = None) -> Workcell:
     check_keys(top, {"workcell"}, where.at(top), {"workcell"})
     cell = top["workcell"]
     check_keys(cell, {"name", "robot", "tools", "tool_changer", "compliance", "force_sensor",
-                      "assembly_station", "tray", "camera", "flipper"}, where.at(cell), {"robot", "tools", "assembly_station", "tray"})
+                      "assembly_station", "tray", "camera", "flipper", "simulation"}, where.at(cell), {"robot", "tools", "assembly_station", "tray"})
     robot = cell["robot"]
     check_keys(robot, {"kind", "base", "link_1", "link_2", "flange_height", "joints", "max_speed_mm_s",
                        "payload_g"}, where.at(robot), {"link_1", "link_2", "flange_height", "joints"})

@@ -565,7 +565,9 @@ class Cell:
         if not self.held:
             return
         name = self.held[0]
-        capture = float(self.cell.data.get("compliance", {}).get("capture_mm", 0.25))
+        compliance = self.cell.data.get("compliance", {})
+        capture = float(compliance.get("capture_mm", 0.25))
+        max_tilt = float(compliance.get("angular_deg", 1.5))
         for f in self.fits:
             if name not in (f.peg, f.hole) or (f.peg, f.hole) in self.engaged:
                 continue
@@ -588,7 +590,7 @@ class Cell:
             if overlap < -0.05:
                 continue
             tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
-            if lateral > capture + f.clearance or tilt > 2.0:
+            if lateral > capture + f.clearance or tilt > max_tilt:
                 continue                  # it will meet the rim: the contacts decide
             self._engage(f, name, other, rel - axial * axis_o, tilt)
 
@@ -613,9 +615,15 @@ class Cell:
         turn[:3, :3] = rotation_between(mm_[:3, :3] @ f.axis, mo[:3, :3] @ f.axis)
         turn[:3, 3] = pivot - turn[:3, :3] @ pivot - offset          # about the fit point, then across
         if self.held and self.held[0] == moving:
+            # the RCC's angular float: from here the fit sets the part's orientation and
+            # the tool only pushes it (a point joint), so it cannot twist the assembly
             name, cons, tcp_from_body = self.held
             tcp = self._tcp_matrix()
-            self.held = (name, cons, np.linalg.inv(tcp) @ turn @ tcp @ tcp_from_body)
+            hold = np.linalg.inv(tcp) @ turn @ tcp @ tcp_from_body
+            self._call(p.removeConstraint, cons)
+            target = ((tcp @ hold)[:3, 3] * S).tolist()
+            cons = self._call(p.createConstraint, b.body, -1, -1, -1, p.JOINT_POINT2POINT, [0, 0, 0], [0, 0, 0], target)
+            self.held = (name, cons, hold)
             self.set_tcp(*self.tcp_pose, joints=self.joints)
         for i, j in self._passing_pieces(other, moving):
             self._call(p.setCollisionFilterPair, a.body, b.body, i - 1, j - 1, 0)

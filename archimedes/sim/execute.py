@@ -199,6 +199,9 @@ class Runner:
         try:
             name = self.cell.grip(expect)
         except SimError as exc:
+            if self.current is not None and self.current.operator == "join":
+                self.fail(f"the cell cannot lift a built subassembly as one, so joins are not "
+                          f"simulated ({exc})")
             self.fail(str(exc))
         self.log("grip", part=name, tool=self.cell.tool)
         return name
