@@ -233,3 +233,18 @@ def test_the_vision_correction_matches_the_compile_time_fit():
     q = (fit.nominal @ r.T + [0.3, -0.2]).reshape(-1)
     x, y, z, yaw = correct((10.0, 20.0, 5.0, 0.0), fit.matrix, q)
     assert (x, y, z, yaw) == pytest.approx((10.3, 19.8, 5.0, 1.5), abs=1e-9)
+
+
+def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp_path):
+    import trimesh
+    from scipy.spatial import Delaunay
+
+    from archimedes.model.csg import arrays_to_manifold
+    from archimedes.sim.shapes import convex_pieces
+
+    ring = trimesh.creation.torus(10, 3)
+    v, f = np.asarray(ring.vertices), np.asarray(ring.faces)
+    pieces = convex_pieces(v, f, np.zeros(3), arrays_to_manifold(v, f), tmp_path)
+    assert pieces.method == "vhacd" and len(pieces.hulls) >= 4
+    centre = np.zeros((1, 3))               # the middle of the hole is in no piece
+    assert all(Delaunay(h).find_simplex(centre)[0] < 0 for h in pieces.hulls)

@@ -190,12 +190,15 @@ def _convex(ring: np.ndarray) -> bool:
 
 def _vhacd(mesh, work_dir) -> list[np.ndarray]:
     """pybullet's V-HACD, through files in ``work_dir``."""
-    import trimesh
-
     p = pybullet()
     src, dst = work_dir / "vhacd_in.obj", work_dir / "vhacd_out.obj"
     mesh.export(src)
     with quiet_stdout():
         p.vhacd(str(src), str(dst), str(work_dir / "vhacd.log"), resolution=400000, concavity=0.0005)
-    scene = trimesh.load(dst, force="scene", process=False, split_object=True, group_material=False)
-    return [np.asarray(g.vertices) for g in scene.geometry.values()]
+    hulls: list[list[list[float]]] = []
+    for line in dst.read_text().splitlines():        # one "o convex_k" object a hull
+        if line.startswith("o "):
+            hulls.append([])
+        elif line.startswith("v ") and hulls:
+            hulls[-1].append([float(x) for x in line.split()[1:4]])
+    return [np.asarray(h) for h in hulls if len(h) >= 4]
