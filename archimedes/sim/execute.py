@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .cell import Cell, SimError, rz
+from .cell import Cell, SimError
 from .program import SimProgram
 
 
@@ -337,4 +337,4 @@ def _above(pose, d):
     return (x, y, z + d, yaw)
 
 
-__all__ = ["Runner", "StepFailed", "StepLog", "correct", "run_sim_program", "rz"]
+__all__ = ["Runner", "StepFailed", "StepLog", "correct", "run_sim_program"]
