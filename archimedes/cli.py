@@ -379,6 +379,10 @@ def cmd_simulate(args) -> int:
     return 0 if outcome.ok else 4
 
 
+def workcell_option(p) -> None:
+    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
@@ -443,7 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--target", action="append", required=True, metavar="NAME",
                    help="a target name (repeatable, or comma-separated)")
     p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    workcell_option(p)
     p.add_argument("--targets", action="append", metavar="DIR", help="a directory of extra target folders")
     p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
     rule_options(p)
@@ -453,7 +457,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
-    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    workcell_option(p)
     p.add_argument("--targets", action="append", metavar="DIR", help="a directory of extra target folders")
     p.add_argument("--no-simulate", action="store_true", help="do not run the sim program in the pybullet cell")
     p.add_argument("--no-frames", action="store_true", help="simulate without key frames and the animation")
@@ -467,7 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--gif", help="where to write the animation (default OUT/assembly.gif)")
     p.add_argument("--out", help="output directory (default: sim/ or sim-vplus/ beside the plan)")
     p.add_argument("--no-frames", action="store_true", help="no key frames, no animation")
-    p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
+    workcell_option(p)
     p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
     rule_options(p)
     p.set_defaults(func=cmd_simulate)

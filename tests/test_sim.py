@@ -134,6 +134,10 @@ def test_simulation_is_deterministic(wheel_run, run_cli, tmp_path):
     assert code == 0, err
     for name in ("log.json", "step_05.png", "assembly.gif"):
         assert (tmp_path / name).read_bytes() == (wheel_run / "sim" / name).read_bytes(), name
+    # drawing happens in a world of its own: pictures do not change the physics
+    code, _, err = run_cli("simulate", wheel_run, "--no-frames", "--out", tmp_path / "bare")
+    assert code == 0, err
+    assert (tmp_path / "bare" / "log.json").read_bytes() == (wheel_run / "sim" / "log.json").read_bytes()
 
 
 def _reordered(wheel_run, tmp_path, order_of):

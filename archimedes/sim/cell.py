@@ -79,6 +79,9 @@ class Fit:
     point: np.ndarray
     axis: np.ndarray
     clearance: float
+    hole_radius: float
+    peg_span: tuple[float, float]      # each part's extent along the axis, design frame
+    hole_span: tuple[float, float]
 
 
 @dataclass
@@ -100,6 +103,11 @@ class Cell:
         p = self.p = pybullet()
         with quiet_stdout():
             self.cid = p.connect(p.DIRECT)
+            # the pictures are drawn in a world of their own: any call on the physics
+            # world (even moving a body that collides with nothing) changes what its
+            # solver does next, and a simulation must not depend on being watched
+            self.dc = p.connect(p.DIRECT)
+        self.twins: dict[int, int] = {}          # physics body -> its drawing
         self.comp = comp
         self.asm = comp.asm
         self.cell = comp.cell
@@ -127,7 +135,17 @@ class Cell:
     def _call(self, fn, *args, **kw):
         return fn(*args, physicsClientId=self.cid, **kw)
 
-    def _static_solid(self, vertices, faces, color, name):
+    def _draw(self, fn, *args, **kw):
+        return fn(*args, physicsClientId=self.dc, **kw)
+
+    def _drawing(self, visual: int, body: int | None = None, pos=(0, 0, 0), orn=(0, 0, 0, 1)) -> int:
+        """A body in the drawing world; with ``body``, the physics body it shows."""
+        drawn = self._draw(self.p.createMultiBody, 0, -1, visual, basePosition=list(pos), baseOrientation=list(orn))
+        if body is not None:
+            self.twins[body] = drawn
+        return drawn
+
+    def _static_solid(self, vertices, faces, color):
         """A fixed body (fixture, kit) from a closed mesh, cell frame: convex pieces with
         every hole kept; Bullet collides those far faster than a triangle soup."""
         import trimesh
@@ -138,33 +156,30 @@ class Cell:
         v, f = np.asarray(vertices, float), np.asarray(faces, np.int64)
         centre = trimesh.Trimesh(v, f, process=False).bounds.mean(axis=0)
         pieces = convex_pieces(v, f, centre, arrays_to_manifold(v, f), self.work_dir, others=None)
-        vis = self._visual(v - centre, f, color)
-        body = self._rigid_body(pieces, 0.0, vis, (centre * S).tolist(), [0, 0, 0, 1])
+        body = self._rigid_body(pieces, 0.0, (centre * S).tolist(), [0, 0, 0, 1])
         self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
+        self._drawing(self._visual(v - centre, f, color), body, (centre * S).tolist())
         return body
 
-    def _visual(self, vertices, faces, color, alpha=1.0):
-        from ..modeler.geometry import face_normals, triangles
+    def _visual(self, vertices, faces, color):
+        from ..viz.render import mesh_visual
 
-        p = self.p
-        tris = triangles(np.asarray(vertices, float) * S, np.asarray(faces))
-        normals = np.repeat(face_normals(tris), 3, axis=0)
-        verts = tris.reshape(-1, 3)
-        return self._call(p.createVisualShape, p.GEOM_MESH, vertices=verts.tolist(),
-                          indices=list(range(len(verts))), normals=normals.tolist(),
-                          rgbaColor=[*color, alpha], specularColor=[0.2, 0.2, 0.2])
+        return mesh_visual(self.dc, np.asarray(vertices, float) * S, faces, color, specular=0.2)
 
     def _box(self, lo, hi, color, collide=True, lift=0.0):
         """A fixed box; ``lift`` raises only its drawing (mm), against z-fighting."""
         p = self.p
         lo, hi = np.asarray(lo, float) * S, np.asarray(hi, float) * S
         half = ((hi - lo) / 2).tolist()
-        col = self._call(p.createCollisionShape, p.GEOM_BOX, halfExtents=half) if collide else -1
-        vis = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=half, rgbaColor=[*color, 1],
+        centre = ((lo + hi) / 2).tolist()
+        vis = self._draw(p.createVisualShape, p.GEOM_BOX, halfExtents=half, rgbaColor=[*color, 1],
                          visualFramePosition=[0, 0, lift * S])
-        body = self._call(p.createMultiBody, 0, col, vis, basePosition=((lo + hi) / 2).tolist())
-        if collide:
-            self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
+        self._drawing(vis, pos=centre)
+        if not collide:
+            return None
+        body = self._call(p.createMultiBody, 0, self._call(p.createCollisionShape, p.GEOM_BOX, halfExtents=half),
+                          -1, basePosition=centre)
+        self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
         return body
 
     def _build_static(self, fixture_meshes):
@@ -173,10 +188,10 @@ class Cell:
         from ..model.csg import manifold_to_arrays
 
         comp = self.comp
-        self.table = self._box((-200, -600, -40), (900, 700, 0), (0.55, 0.50, 0.45))
+        self._box((-200, -600, -40), (900, 700, 0), (0.55, 0.50, 0.45))
         tray = self.cell.data["tray"]
         c = np.array(tray["corner"], float)
-        self.tray_body = self._box((c[0], c[1], -0.5), (c[0] + tray["size"][0], c[1] + tray["size"][1], 0.0),
+        self._box((c[0], c[1], -0.5), (c[0] + tray["size"][0], c[1] + tray["size"][1], 0.0),
                                    (0.32, 0.40, 0.50), lift=0.3)
         # kit holes: a 2 mm collar round each part the grasp planner put in a hole
         kit = None
@@ -190,12 +205,12 @@ class Cell:
             kit = solid if kit is None else kit + solid
         if kit is not None:
             v, f = manifold_to_arrays(kit)
-            self._static_solid(v, f, (0.20, 0.26, 0.33), "kit")
+            self._static_solid(v, f, (0.20, 0.26, 0.33))
         self.fixtures = {}
         for fx in comp.plan["fixtures"]:
             v, f = fixture_meshes[fx["name"]]
             frame = comp.frame(tuple(fx["up"]))
-            self.fixtures[fx["name"]] = self._static_solid(apply(frame, v), f, (0.35, 0.55, 0.40), fx["name"])
+            self.fixtures[fx["name"]] = self._static_solid(apply(frame, v), f, (0.35, 0.55, 0.40))
         # the tool rack: a rail with a post under each tool
         rack = np.array(self.cell.data["tool_changer"]["rack"], float)
         spacing = self.cell.data["tool_changer"]["spacing"]
@@ -219,7 +234,12 @@ class Cell:
                 for c in self.comp.modeler.contacts(a, b):
                     if c.kind == "cylindrical":
                         peg, hole = (a, b) if c.role == "peg" else (b, a)
-                        fits.append(Fit(peg, hole, np.array(c.point), np.array(c.axis), float(c.clearance)))
+                        axis = np.array(c.axis)
+                        radius = float(c.radius) + (float(c.clearance) if c.role == "peg" else 0.0)
+                        span = {n: (float(h.min()), float(h.max()))
+                                for n in (peg, hole) for h in [self.asm.parts[n].design_vertices @ axis]}
+                        fits.append(Fit(peg, hole, np.array(c.point), axis, float(c.clearance), radius,
+                                        span[peg], span[hole]))
         return fits
 
     def _build_parts(self):
@@ -233,15 +253,15 @@ class Cell:
             part = self.asm.parts[name]
             props = comp.modeler.properties(name)
             com = np.array(props.center_of_mass, float)
-            holes = tuple((f.point, f.axis, _hole_radius(f, comp.modeler)) for f in self.fits if f.hole == name)
+            holes = tuple((f.point, f.axis, f.hole_radius) for f in self.fits if f.hole == name)
             lo, hi = part.bounds
             others = tuple(q.solid for q in self.asm.parts.values()
                            if q.name != name and np.all(q.bounds[0] <= hi) and np.all(q.bounds[1] >= lo))
             pieces = convex_pieces(part.design_vertices, part.faces, com, part.solid, self.work_dir, holes, others)
-            vis = self._visual(part.design_vertices - com, part.faces, part_color(part))
             tray = self._tray_pose(name)
             pos, orn = self._body_pose(self._jitter(name, tray), com)
-            body = self._rigid_body(pieces, props.mass, vis, pos, orn)
+            body = self._rigid_body(pieces, props.mass, pos, orn)
+            self._drawing(self._visual(part.design_vertices - com, part.faces, part_color(part)), body, pos, orn)
             mu = float(materials.get(part.material, {}).get("friction", 0.5))
             self._call(p.changeDynamics, body, -1, lateralFriction=mu, spinningFriction=0.001,
                        rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05,
@@ -252,7 +272,7 @@ class Cell:
         # parts touching in the tray at the start are a layout error, not physics
         self.settle(0.3)
 
-    def _rigid_body(self, pieces, mass_g: float, visual: int, pos, orn) -> int:
+    def _rigid_body(self, pieces, mass_g: float, pos, orn) -> int:
         """One rigid body with a link per convex piece (fixed joints), so that a fit can
         stop the collision of just the pieces that pass through each other (a shank and
         its bore) and keep the rest (the shoulder the part rests on)."""
@@ -263,7 +283,7 @@ class Cell:
         vol = np.array([ConvexHull(h).volume for h in pieces.hulls])
         mass = mass_g * vol / vol.sum()           # mass 0: a fixed body
         n = len(shapes) - 1
-        return self._call(p.createMultiBody, float(mass[0]), shapes[0], visual, basePosition=pos, baseOrientation=orn,
+        return self._call(p.createMultiBody, float(mass[0]), shapes[0], -1, basePosition=pos, baseOrientation=orn,
                           linkMasses=mass[1:].tolist(), linkCollisionShapeIndices=shapes[1:],
                           linkVisualShapeIndices=[-1] * n, linkPositions=[[0, 0, 0]] * n,
                           linkOrientations=[[0, 0, 0, 1]] * n, linkInertialFramePositions=[[0, 0, 0]] * n,
@@ -305,17 +325,17 @@ class Cell:
         p = self.p
         urdf = data_dir("knowledge_base") / "scara.urdf"
         base = np.array(self.robot.base, float) * S
-        # the robot is drawn, not collided: posing it for a picture must not touch the physics
-        self.robot_body = self._call(p.loadURDF, str(urdf), basePosition=base.tolist(), useFixedBase=True,
+        # the robot and its tools are drawn, not collided: they live in the drawing world
+        self.robot_body = self._draw(p.loadURDF, str(urdf), basePosition=base.tolist(), useFixedBase=True,
                                      globalScaling=100.0, flags=p.URDF_IGNORE_COLLISION_SHAPES)
         self.tool_bodies, self.fingers, self.tool_flange = {}, [], {}
         for name in self.cell.tools:
-            self.tool_bodies[name] = self._call(p.createMultiBody, 0, -1, self._tool_visual(name))
+            self.tool_bodies[name] = self._drawing(self._tool_visual(name))
             self._place_tool(name, self._rack_of(name), 0.0)
         if "gripper" in self.cell.tools:
-            finger = self._call(p.createVisualShape, p.GEOM_BOX, halfExtents=[1.2 * S, 4 * S, 12 * S],
+            finger = self._draw(p.createVisualShape, p.GEOM_BOX, halfExtents=[1.2 * S, 4 * S, 12 * S],
                                 rgbaColor=[0.80, 0.60, 0.22, 1])
-            self.fingers = [self._call(p.createMultiBody, 0, -1, finger) for _ in range(2)]
+            self.fingers = [self._drawing(finger) for _ in range(2)]
 
     def _tool_visual(self, name):
         """A tool drawn from cylinders, in the flange frame (z up the tool); the
@@ -330,14 +350,14 @@ class Cell:
             parts += [(1.6, tcp - body - 3, -(body + tcp - 3) / 2, [0.6, 0.6, 0.62, 1]), (4.0, 3.0, -tcp + 1.5, dark)]
         elif kind != "two_finger":
             parts += [(5.0, tcp - body - 8, -(body + tcp - 8) / 2, [0.55, 0.2, 0.2, 1]), (2.0, 8.0, -tcp + 4, dark)]
-        return self._call(p.createVisualShapeArray, shapeTypes=[p.GEOM_CYLINDER] * len(parts),
+        return self._draw(p.createVisualShapeArray, shapeTypes=[p.GEOM_CYLINDER] * len(parts),
                           radii=[r * S for r, *_ in parts], lengths=[ln * S for _, ln, *_ in parts],
                           visualFramePositions=[[0, 0, c * S] for _, _, c, _ in parts],
                           rgbaColors=[col for *_, col in parts])
 
     def _place_tool(self, name, flange_xyz, yaw):
         pos = (np.asarray(flange_xyz, float) * S).tolist()
-        self._call(self.p.resetBasePositionAndOrientation, self.tool_bodies[name], pos, _quat(rz(yaw)))
+        self._draw(self.p.resetBasePositionAndOrientation, self.tool_bodies[name], pos, _quat(rz(yaw)))
         self.tool_flange[name] = (np.asarray(flange_xyz, float), yaw)
 
     def _draw_fingers(self):
@@ -351,7 +371,7 @@ class Cell:
         r = rz(yaw)
         for side, body in zip((-1, 1), self.fingers):
             pos = (tip + r @ [side * half, 0, 0]) * S
-            self._call(self.p.resetBasePositionAndOrientation, body, pos.tolist(), _quat(r))
+            self._draw(self.p.resetBasePositionAndOrientation, body, pos.tolist(), _quat(r))
 
     # --- the robot ----------------------------------------------------------------
     def _home(self):
@@ -394,13 +414,17 @@ class Cell:
         m[:3, 3] = (x, y, z)
         return m
 
-    def pose_robot(self):
-        """Put the drawn robot and tool where the joints are (for pictures only)."""
+    def pose_drawing(self):
+        """Bring the drawing world up to date: every body where the physics has it, the
+        robot at its joints, the tool on the flange."""
         p = self.p
+        for body, drawn in self.twins.items():
+            pos, orn = self._call(p.getBasePositionAndOrientation, body)
+            self._draw(p.resetBasePositionAndOrientation, drawn, pos, orn)
         j1, j2, j3, j4 = self.joints
         values = [math.radians(j1), math.radians(j2), j3 * S, math.radians(j4)]
         for k, v in enumerate(values):
-            self._call(p.resetJointState, self.robot_body, k, v)
+            self._draw(p.resetJointState, self.robot_body, k, v)
         if self.tool:
             x, y, z, yaw = self.tcp_pose
             self._place_tool(self.tool, (x, y, z + self.tcp_length()), yaw)
@@ -500,24 +524,19 @@ class Cell:
             raise SimError(f"no gripping tool mounted (the {self.tool or 'flange'} cannot grip)")
         tcp = np.array(self.tcp_pose[:3])
         best = None
-        for name, sp in self.parts.items():
-            pos, orn = self.body_pose(name)
-            m = np.eye(4)
-            m[:3, :3] = _matrix(orn)
-            m[:3, 3] = pos
-            design = m.copy()
-            design[:3, 3] = pos - m[:3, :3] @ sp.com
-            v = apply(design, self.asm.parts[name].design_vertices)
+        for name in self.parts:
+            v = apply(self.design_frame_of(name), self.asm.parts[name].design_vertices)
             top = v[:, 2].max()
             g = self.comp.grasps.get(name)
             depth = g.grip_depth if g else 0.0
             xy = v[v[:, 2] >= top - 1e-3][:, :2].mean(axis=0)
             d = math.hypot(*(xy - tcp[:2])) + abs(top - depth - tcp[2])
             if best is None or d < best[0]:
-                best = (d, name, m)
+                best = (d, name)
         if best is None or best[0] > 1.0:
             raise SimError(f"the {self.tool} closes on nothing at ({tcp[0]:.1f}, {tcp[1]:.1f}, {tcp[2]:.1f})")
-        _, name, m = best
+        _, name = best
+        m = self._body_matrix(name)
         if expect and name != expect:
             raise SimError(f"the {self.tool} took {name}, not {expect}")
         tcp_from_body = np.linalg.inv(self._tcp_matrix()) @ m
@@ -550,13 +569,18 @@ class Cell:
         pos, orn = self._call(self.p.getBasePositionAndOrientation, self.parts[name].body)
         return np.array(pos) / S, orn
 
+    def _body_matrix(self, name) -> np.ndarray:
+        """4x4 of the part's body frame (centre of mass, design axes), mm."""
+        pos, orn = self.body_pose(name)
+        m = np.eye(4)
+        m[:3, :3] = _matrix(orn)
+        m[:3, 3] = pos
+        return m
+
     def design_frame_of(self, name) -> np.ndarray:
         """4x4 cell pose of the part's design frame, as the physics has it now."""
-        pos, orn = self.body_pose(name)
-        r = _matrix(orn)
-        m = np.eye(4)
-        m[:3, :3] = r
-        m[:3, 3] = pos - r @ self.parts[name].com
+        m = self._body_matrix(name)
+        m[:3, 3] -= m[:3, :3] @ self.parts[name].com
         return m
 
     # --- fits -----------------------------------------------------------------------
@@ -582,11 +606,9 @@ class Cell:
             rel = pt_m - pt_o
             lateral = float(np.linalg.norm(rel - (rel @ axis_o) * axis_o))
             axial = float(rel @ axis_o)
-            peg_m = self.asm.parts[f.peg].design_vertices @ f.axis
-            hole_m = self.asm.parts[f.hole].design_vertices @ f.axis
             # overlap along the axis of the two parts' extents at their current offset
             shift = axial if name == f.peg else -axial
-            overlap = min(peg_m.max() + shift, hole_m.max()) - max(peg_m.min() + shift, hole_m.min())
+            overlap = min(f.peg_span[1] + shift, f.hole_span[1]) - max(f.peg_span[0] + shift, f.hole_span[0])
             if overlap < -0.05:
                 continue
             tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
@@ -689,14 +711,6 @@ class Cell:
             self.welded[w.name] = cons
         return {"weld": w.name, "spot": k + 1, "hit": who}
 
-    def _body_matrix(self, name) -> np.ndarray:
-        """4x4 of the part's body frame (centre of mass, design axes), mm."""
-        pos, orn = self.body_pose(name)
-        m = np.eye(4)
-        m[:3, :3] = _matrix(orn)
-        m[:3, 3] = pos
-        return m
-
     # --- inversion ------------------------------------------------------------------
     def invert(self, up: tuple, parts: list[str]):
         """The flipper turns the partial assembly (``parts``) over onto ``up``: a rigid
@@ -717,6 +731,7 @@ class Cell:
 
     def close(self):
         self._call(self.p.disconnect)
+        self._draw(self.p.disconnect)
 
 
 class SimError(Exception):
@@ -746,11 +761,6 @@ def revolution_axis(vertices: np.ndarray, com: np.ndarray) -> np.ndarray | None:
             if d.max() < 1e-4:
                 return axis
     return None
-
-
-def _hole_radius(f: Fit, modeler) -> float:
-    c = next(c for c in modeler.contacts(f.hole, f.peg) if c.kind == "cylindrical")
-    return float(c.radius)
 
 
 def _silhouette_at(part, frame) -> list:

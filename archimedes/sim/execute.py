@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..transforms import apply
 from .cell import Cell, SimError
 from .program import SimProgram
 
@@ -253,8 +254,8 @@ class Runner:
         nominal = self.cell.parts[part].tray
         feats = fit.nominal + fit.origin
         pts = np.c_[feats, np.zeros(len(feats))]
-        got = (pts @ self.cell.design_frame_of(part)[:3, :3].T + self.cell.design_frame_of(part)[:3, 3])[:, :2]
-        centre = (pts @ nominal[:3, :3].T + nominal[:3, 3])[:, :2].mean(axis=0)
+        got = apply(self.cell.design_frame_of(part), pts)[:, :2]
+        centre = apply(nominal, pts)[:, :2].mean(axis=0)
         q = got - centre + rng.normal(0.0, noise_mm, got.shape)
         self.log("camera", part=part, features=len(feats))
         return q.reshape(-1)

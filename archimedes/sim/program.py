@@ -21,10 +21,10 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..compiler.syntax import NUM
 from ..errors import InputError
 
 NAME = r"[A-Za-z_][\w.]*"
-NUM = r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
 GRAMMAR = {
     "PROGRAM": rf"PROGRAM (?P<name>{NAME})",
     "LOCATION": rf"LOCATION (?P<name>{NAME}) (?P<x>{NUM}) (?P<y>{NUM}) (?P<z>{NUM}) (?P<yaw>{NUM})",

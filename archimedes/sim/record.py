@@ -54,7 +54,7 @@ class Recorder:
 
     # --- drawing ----------------------------------------------------------------------
     def _camera(self, target, distance, yaw, pitch, size, fov=35.0):
-        p, cid = self.cell.p, self.cell.cid
+        p, cid = self.cell.p, self.cell.dc
         view = p.computeViewMatrixFromYawPitchRoll((np.asarray(target) * S).tolist(), distance * S, yaw, pitch, 0, 2,
                                                    physicsClientId=cid)
         proj = p.computeProjectionMatrixFOV(fov, size[0] / size[1], distance * S * 0.05, distance * S * 6,
@@ -65,7 +65,7 @@ class Recorder:
 
     def render(self, caption: str) -> np.ndarray:
         cell = self.cell
-        cell.pose_robot()
+        cell.pose_drawing()
         station = cell.comp.station
         wide = self._camera((300, 120, 60), 1900, 150, -42, WIDE)
         close = self._camera(station + [0, 0, 8], 95, -35, -32, CLOSE, fov=40.0)

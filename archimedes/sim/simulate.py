@@ -82,7 +82,7 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
                 files = recorder.write(out_dir, gif)
         finally:
             cell.close()
-    verdict = _verdict(asm.name, program, runner, failure, cell)
+    verdict = _verdict(asm.name, program, runner, failure, log)
     log["verdict"] = verdict
     if out_dir is not None:
         path = Path(out_dir) / "log.json"
@@ -123,17 +123,15 @@ def _log(plan, comp, cell, runner, program, failure) -> dict:
             "welds": sorted(cell.welded)}
 
 
-def _verdict(name, program, runner, failure, cell) -> str:
+def _verdict(name, program, runner, failure, log) -> str:
     if failure is not None:
         s = runner.plan_steps.get(failure.step)
         what = f"{s['operator']} {' '.join(s['moving'] or s['base'])}" if s else "setup"
         return f"FAIL {name} ({program}): step {failure.step} ({what}): {failure.reason}"
-    final = runner.steps[-1].poses if runner.steps else {}
-    mm = max((v["position_mm"] for v in final.values()), default=0.0)
-    deg = max((v["angle_deg"] for v in final.values()), default=0.0)
-    return (f"OK {name} ({program}): {len(runner.steps)} steps, {len(final)} parts within "
-            f"{runner.tol_mm:g} mm and {runner.tol_deg:g} deg of design (worst {mm:.3f} mm, {deg:.2f} deg), "
-            f"{cell.time:.1f} s of cell time")
+    final = log["final"]
+    return (f"OK {name} ({program}): {len(runner.steps)} steps, {len(final['parts'])} parts within "
+            f"{runner.tol_mm:g} mm and {runner.tol_deg:g} deg of design (worst {final['worst_position_mm']:.3f} mm, "
+            f"{final['worst_angle_deg']:.2f} deg), {log['sim_time_s']:.1f} s of cell time")
 
 
 def toppling_cross_check(plan, asm, modeler, params, runner) -> dict:

@@ -29,10 +29,9 @@ import re
 
 import numpy as np
 
+from ..compiler.syntax import NUM
 from ..errors import InputError
-from .cell import SimError
-
-NUM = r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
+from .cell import SimError, rz
 STEP = re.compile(r"^; === step (\d+):")
 
 
@@ -41,10 +40,6 @@ class VplusError(InputError):
 
 
 def _zyz(y, p, r) -> np.ndarray:
-    def rz(a):
-        c, s = math.cos(math.radians(a)), math.sin(math.radians(a))
-        return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
-
     c, s = math.cos(math.radians(p)), math.sin(math.radians(p))
     ry = np.array([[c, 0, s], [0, 1.0, 0], [-s, 0, c]])
     return rz(y) @ ry @ rz(r)

@@ -25,6 +25,18 @@ class Body:
     label: str | None = None
 
 
+def mesh_visual(cid: int, vertices: np.ndarray, faces: np.ndarray, color, specular: float = 0.3) -> int:
+    """A pybullet visual shape of a triangle mesh (pybullet units), flat-shaded: each
+    triangle gets its own vertices and its face normal."""
+    p = pybullet()
+    tris = triangles(np.asarray(vertices, float), np.asarray(faces))
+    normals = np.repeat(face_normals(tris), 3, axis=0)
+    verts = tris.reshape(-1, 3)
+    return p.createVisualShape(p.GEOM_MESH, vertices=verts.tolist(), indices=list(range(len(verts))),
+                               normals=normals.tolist(), rgbaColor=[*color, 1.0],
+                               specularColor=[specular] * 3, physicsClientId=cid)
+
+
 def _view(center, radius, azimuth_deg, elevation_deg, width, height):
     p = pybullet()
 
@@ -58,13 +70,7 @@ def render_rgb(bodies: list[Body], width=1200, height=900, azimuth_deg=-50.0, el
         radius = max(np.linalg.norm(hi - lo) / 2, 1e-6)
         ids = {}
         for i, b in enumerate(bodies):
-            tris = triangles(b.vertices * scale, b.faces)
-            normals = np.repeat(face_normals(tris), 3, axis=0)
-            verts = tris.reshape(-1, 3)
-            vis = p.createVisualShape(p.GEOM_MESH, vertices=verts.tolist(),
-                                      indices=list(range(len(verts))), normals=normals.tolist(),
-                                      rgbaColor=[*b.color, 1.0], specularColor=[0.3, 0.3, 0.3],
-                                      physicsClientId=cid)
+            vis = mesh_visual(cid, b.vertices * scale, b.faces, b.color)
             ids[p.createMultiBody(0, -1, vis, physicsClientId=cid)] = i
         view, proj = _view(center, radius, azimuth_deg, elevation_deg, width, height)
         _, _, rgba, _, seg = p.getCameraImage(
