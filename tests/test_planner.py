@@ -122,12 +122,15 @@ def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):
     assert plan["subassemblies"]["children"][0]["parts"] == ["base_disk", "top_disk"]
 
 
-def test_plans_are_deterministic(tmp_path, run_cli):
-    for name in ("a.json", "b.json"):
-        code, _, err = run_cli("plan", "tall_stack", "--budget", "10", "--out", tmp_path / name)
-        assert code == 0, err
-    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
-    validate(json.loads((tmp_path / "a.json").read_text()))
+def test_plans_are_deterministic(tmp_path):
+    """Byte-identical across processes with different string hashing (a set's order
+    must never reach the plan)."""
+    for seed in ("1", "2"):
+        subprocess.run([sys.executable, "-m", "archimedes.cli", "plan", "tall_stack", "--budget", "10",
+                        "--out", str(tmp_path / f"{seed}.json")], check=True, capture_output=True,
+                       env=dict(os.environ, PYTHONHASHSEED=seed))
+    assert (tmp_path / "1.json").read_bytes() == (tmp_path / "2.json").read_bytes()
+    validate(json.loads((tmp_path / "1.json").read_text()))
 
 
 def test_subassembly_case_by_automatic_discovery():

@@ -68,8 +68,9 @@ class BaseEngine(KnowledgeEngine):
                 break
             steps -= 1
             fn = activation.rule._wrapped
-            self._current = Firing(fn.__name__, summary(fn), fn.__module__,
-                                   [describe(f) for f in activation.facts])
+            # experta keeps the matched facts in a set: list them in declaration order
+            facts = sorted(activation.facts, key=lambda f: f.get("__factid__", 0))
+            self._current = Firing(fn.__name__, summary(fn), fn.__module__, [describe(f) for f in facts])
             self.firings.append(self._current)
             activation.rule(self, **{k: v for k, v in activation.context.items() if not k.startswith("__")})
             self._current = None
