@@ -172,21 +172,10 @@ def cmd_evaluate(args) -> int:
     return 0 if ev.feasible else 1
 
 
-def _dump(data: dict, path: str) -> str:
-    """Plans and reports as YAML or JSON (by extension), deterministically."""
-    if str(path).endswith((".yaml", ".yml")):
-        import yaml
-
-        return yaml.safe_dump(data, sort_keys=True, default_flow_style=None, width=100)
-    return json.dumps(data, indent=2, sort_keys=True) + "\n"
-
-
 def cmd_plan(args) -> int:
-    from pathlib import Path
-
     from .errors import InputError
-    from .fileio import atomic_write
     from .planner import plan_assembly, validate
+    from .planner.plan import write_plan
     from .planner.query import ask_terminal, parse_split, read_answers
 
     asm = _assembly(args.assembly)
@@ -200,18 +189,14 @@ def cmd_plan(args) -> int:
     if args.out and not str(args.out).endswith((".yaml", ".yml", ".json")):
         raise InputError("the plan is written as .yaml or .json", args.out)
     result = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
-                           discovery=not args.no_discovery)
-    plan = result["plan"]
-    out_dir = Path(args.out).parent if args.out else None
-    for fx, data in zip(result["fixtures"], plan["fixtures"]):
-        if out_dir is not None:
-            stl = out_dir / f"{fx.name}.stl"
-            atomic_write(stl, fx.stl_bytes())
-            data["stl"] = stl.name
-    validate(plan)
+                           discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
+    if args.out:
+        plan = write_plan(result, args.out)
+    else:
+        plan = result["plan"]
+        validate(plan)
     print(format_plan(plan, args.explain))
     if args.out:
-        atomic_write(args.out, _dump(plan, args.out))
         print(f"wrote {args.out}" + "".join(f", {f['stl']}" for f in plan["fixtures"] if f.get("stl")))
     return 0
 
@@ -311,18 +296,13 @@ def cmd_run(args) -> int:
 
     from .compiler.skeleton import registry
     from .fileio import atomic_write
-    from .planner import plan_assembly, validate
+    from .planner import plan_assembly
+    from .planner.plan import write_plan
 
     asm = _assembly(args.assembly)
     dirs, disabled, params = _rules_setup(args)
     out = Path(args.out)
-    result = plan_assembly(asm, params, dirs, disabled, args.budget)
-    plan = result["plan"]
-    for fx, data in zip(result["fixtures"], plan["fixtures"]):
-        atomic_write(out / f"{fx.name}.stl", fx.stl_bytes())
-        data["stl"] = f"{fx.name}.stl"
-    validate(plan)
-    atomic_write(out / "plan.yaml", _dump(plan, "plan.yaml"))
+    plan = write_plan(plan_assembly(asm, params, dirs, disabled, args.budget), out / "plan.yaml")
     targets = sorted(registry(args.targets or ()))
     compiled = _compile(plan, asm, args, out, targets)
     summary = {"assembly": asm.name, "steps": len(plan["steps"]), "cost": plan["cost"],
@@ -379,6 +359,53 @@ def cmd_simulate(args) -> int:
     return 0 if outcome.ok else 4
 
 
+def _modeler_opener(args):
+    from .modeler.client import opener
+
+    return opener(getattr(args, "modeler", None))
+
+
+def cmd_batch(args) -> int:
+    """Plan many models; exit 0 when every one planned, 3 when some did not."""
+    from .batch import run_batch
+
+    targets = [t for x in args.compile or [] for t in x.split(",") if t]
+    summary = run_batch(args.inputs, args.out, jobs=args.jobs, timeout=args.timeout or None,
+                        scheduler=args.scheduler, targets=targets, budget=args.budget, rules=args.rules,
+                        config=args.config, workcell=args.workcell, force=args.force, retry=args.retry)
+    counts = ", ".join(f"{n} {s}" for s, n in summary["counts"].items() if n)
+    print(f"{len(summary['models'])} models: {counts} ({summary['reused']} up to date, {summary['ran']} run, "
+          f"{summary['seconds']:.1f} s); wrote {args.out}/summary.json and summary.csv")
+    return 0 if summary["counts"]["ok"] == len(summary["models"]) else 3
+
+
+def _interrupt(*_):
+    raise KeyboardInterrupt
+
+
+def cmd_modeler_serve(args) -> int:
+    """Serve the modeler over TCP until interrupted."""
+    import os
+    import signal
+
+    from .modeler.client import TOKEN_ENV
+    from .modeler.server import ModelerServer
+
+    token = args.token or os.environ.get(TOKEN_ENV) or None
+    server = ModelerServer(args.host, args.port, token)
+    signal.signal(signal.SIGTERM, _interrupt)
+    print(f"archimedes modeler: serving on {server.address} (protocol archimedes.modeler/1"
+          + (", token required" if token else "") + "); Ctrl-C stops", file=sys.stderr, flush=True)
+    try:
+        server.serve_forever(poll_interval=0.2)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.server_close()
+    print("archimedes modeler: stopped", file=sys.stderr)
+    return 0
+
+
 def workcell_option(p) -> None:
     p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
 
@@ -408,6 +435,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output file; its extension picks the format")
     p.set_defaults(func=cmd_explode)
+
+    def modeler_option(p):
+        p.add_argument("--modeler", metavar="tcp://HOST:PORT",
+                       help="ask a modeler server (archimedes modeler serve) instead of the in-process "
+                            "modeler; its token, if any, from ARCHIMEDES_MODELER_TOKEN")
 
     def rule_options(p):
         p.add_argument("--rules", action="append", metavar="DIR",
@@ -439,6 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--interactive", action="store_true", help="ask at the terminal for a split when one is needed")
     p.add_argument("--no-discovery", action="store_true", help="do not split into subassemblies automatically")
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
+    modeler_option(p)
     rule_options(p)
     p.set_defaults(func=cmd_plan)
 
@@ -475,6 +508,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
     rule_options(p)
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("batch", help="plan (and compile) many assemblies in parallel, resumably")
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="directories, globs, manifests (.txt lines or YAML 'models:'), assembly files or "
+                        "library names")
+    p.add_argument("--out", required=True, help="output directory: one folder a model, summary.json and .csv")
+    p.add_argument("--jobs", type=int, metavar="N", help="models at once on this machine (default: the cores)")
+    p.add_argument("--timeout", type=float, default=600.0, metavar="S",
+                   help="seconds a model may take before it is stopped (default 600; 0: no limit)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on a Dask cluster (tcp://HOST:8786) instead of the local pool")
+    p.add_argument("--compile", action="append", metavar="TARGETS",
+                   help="also compile for these targets (comma-separated, repeatable)")
+    p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
+    p.add_argument("--force", action="store_true", help="run every model, even those up to date")
+    p.add_argument("--retry", action="store_true",
+                   help="run again the models that timed out or whose worker failed")
+    workcell_option(p)
+    rule_options(p)
+    p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("modeler", help="the modeler as a network service")
+    msub = p.add_subparsers(dest="modeler_command", metavar="ACTION", required=True)
+    q = msub.add_parser("serve", help="answer modeler queries over TCP (JSON lines, protocol archimedes.modeler/1)")
+    q.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, loopback)")
+    q.add_argument("--port", type=int, default=7411, help="TCP port (default 7411; 0 picks a free one)")
+    q.add_argument("--token", help="shared secret the clients must present; required beyond loopback "
+                                   "(or set ARCHIMEDES_MODELER_TOKEN)")
+    q.set_defaults(func=cmd_modeler_serve)
 
     p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)

@@ -40,3 +40,14 @@ def atomic_write(path: str | Path, data: bytes | str) -> Path:
             pass
         raise
     return path
+
+
+def dump_data(data: dict, path: str | Path) -> str:
+    """Plans and reports as YAML or JSON (by the file's extension), deterministically."""
+    if str(path).endswith((".yaml", ".yml")):
+        import yaml
+
+        return yaml.safe_dump(data, sort_keys=True, default_flow_style=None, width=100)
+    import json
+
+    return json.dumps(data, indent=2, sort_keys=True) + "\n"

@@ -42,6 +42,23 @@ def validate(plan: dict, where: str = "plan") -> None:
         raise InputError(f"not a valid {SCHEMA_ID} plan at {path}: {e.message}", where)
 
 
+def write_plan(result: dict, path) -> dict:
+    """Write a planning result: the plan at ``path`` (.yaml or .json) and each fixture's
+    STL beside it, which the plan then names. Returns the plan."""
+    from pathlib import Path
+
+    from ..fileio import atomic_write, dump_data
+
+    path = Path(path)
+    plan = result["plan"]
+    for fx, data in zip(result["fixtures"], plan["fixtures"]):
+        atomic_write(path.parent / f"{fx.name}.stl", fx.stl_bytes())
+        data["stl"] = f"{fx.name}.stl"
+    validate(plan)
+    atomic_write(path, dump_data(plan, path))
+    return plan
+
+
 def orientation_data(name: str) -> dict:
     """``{name, up, rotation}``: rotation is world_from_design, taking ``up`` to +z."""
     up = UPS[name]

@@ -9,13 +9,15 @@ from ..expert.sequences import item_order
 from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
 from ..relations import analyze, direction_name
+from ..timing import StageClock, stage_of
 from .plan import build_plan, estimate_ops, orientation_data, plan_cost, step_operator
 from .search import Controller, PlanningError
 
 
-def _controller(asm, params, rule_dirs, disabled, budget):
-    modeler = ManifoldModeler(asm)
-    rel = analyze(asm, modeler)
+def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldModeler, clock=None):
+    with stage_of(clock)("relations"):
+        modeler = open_modeler(asm)
+        rel = analyze(asm, modeler)
     ev = Evaluator(asm, rel, modeler, params, rule_dirs, disabled)
     sig = {p: shape_signature(asm.parts[p]) for p in asm.names}
 
@@ -27,16 +29,25 @@ def _controller(asm, params, rule_dirs, disabled, budget):
 
 
 def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disabled=(),
-                  budget: int | None = None, split=None, ask=None, discovery: bool = True) -> dict:
+                  budget: int | None = None, split=None, ask=None, discovery: bool = True,
+                  open_modeler=ManifoldModeler, clock: StageClock | None = None) -> dict:
     """Plan ``asm``; returns ``{"plan": data, "fixtures": [FixtureDesign]}``.
 
     When no single sequence exists: ``split`` (two lists of part names) is used if
     given; else ``ask(asm, reason)`` if given (the interactive prompt); else, with
     ``discovery``, the split the relations found; else :class:`PlanningError`.
+    ``open_modeler(asm)`` gives the modeler (in-process by default, or a TCP client);
+    ``clock`` times the "relations" and "plan" stages.
     """
     params = params or load_params()
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
-    ctl, rel, _ = _controller(asm, params, rule_dirs, disabled, budget)
+    ctl, rel, _ = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock)
+    with stage_of(clock)("plan"):
+        return _ladder_or_split(asm, params, rule_dirs, disabled, budget, ctl, rel, split, ask, discovery,
+                                open_modeler)
+
+
+def _ladder_or_split(asm, params, rule_dirs, disabled, budget, ctl, rel, split, ask, discovery, open_modeler):
     if any(g.kind == "interlocked" for g in rel.groups):
         raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
     # when the relations proved that no part-by-part sequence exists, go to the split
@@ -62,7 +73,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
             halves = (list(group.split[0]), list(group.split[1]))
     if halves is None:
         raise PlanningError(f"no plan: {reason}; give --split A,B,... or plan --interactive", asm.source)
-    return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason)
+    return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler)
 
 
 def _reason(outcome) -> str:
@@ -109,7 +120,7 @@ def _sub(asm: Assembly, parts, name) -> Assembly:
                     source=asm.source, input_units=asm.input_units)
 
 
-def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason) -> dict:
+def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler) -> dict:
     """Plan each half on its own, then join them: the half that can move off the other
     along some direction is brought in along the reverse, from above."""
     a, b = halves
@@ -127,7 +138,8 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
                             f"({reason})", asm.source)
     sub_plans, fixtures = [], []
     for parts, name in ((stay, f"{asm.name}_base"), (move, f"{asm.name}_moving")):
-        result = plan_assembly(_sub(asm, parts, name), params, rule_dirs, disabled, budget, discovery=False)
+        result = plan_assembly(_sub(asm, parts, name), params, rule_dirs, disabled, budget, discovery=False,
+                               open_modeler=open_modeler)
         sub_plans.append(result["plan"])
         fixtures += result["fixtures"]
     base_plan, moving_plan = sub_plans
