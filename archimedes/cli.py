@@ -367,8 +367,11 @@ def _modeler_opener(args):
 
 def cmd_batch(args) -> int:
     """Plan many models; exit 0 when every one planned, 3 when some did not."""
+    import signal
+
     from .batch import run_batch
 
+    signal.signal(signal.SIGTERM, _interrupt)      # stopped like Ctrl-C: jobs killed, summary kept
     targets = [t for x in args.compile or [] for t in x.split(",") if t]
     summary = run_batch(args.inputs, args.out, jobs=args.jobs, timeout=args.timeout or None,
                         scheduler=args.scheduler, targets=targets, budget=args.budget, rules=args.rules,

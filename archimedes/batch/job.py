@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -232,12 +233,30 @@ def _where(exc, job: dict) -> str:
     return text
 
 
+def _orphan_guard(timeout: float | None, folder: Path) -> None:
+    """Never outlive the batch: exit, removing the job's folder, when the parent goes
+    (killed with no chance to stop its jobs); and let the kernel end this process shortly after its timeout even if
+    native code never returns (SIGALRM's default action)."""
+    parent = os.getppid()
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        shutil.rmtree(folder, ignore_errors=True)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+    if timeout:
+        signal.alarm(int(timeout) + 10)
+
+
 def main(argv: list[str]) -> int:
     from ..fileio import atomic_write
     from ..timing import StageClock
 
     folder = Path(argv[0])
     job = json.loads((folder / "job.json").read_text())
+    _orphan_guard(job["timeout"], folder)
     clock = StageClock(on_start=lambda stage: (folder / "stage").write_text(stage))
     record = run_stages(job, folder / "out", clock)
     atomic_write(folder / "record.json", json.dumps(record, sort_keys=True))

@@ -35,7 +35,7 @@ def run_batch(inputs, out, jobs: int | None = None, timeout: float | None = 600.
     models = find_models(list(inputs))
     settings, shared = _settings(targets, budget, rules, config, workcell)
     out = Path(out)
-    todo, reused = [], {}
+    todo, reused, guess = [], {}, {}
     for model in models:
         job = make_job(model, settings, shared, timeout)
         old = _read_record(out / model.id / "record.json")
@@ -43,6 +43,9 @@ def run_batch(inputs, out, jobs: int | None = None, timeout: float | None = 600.
             reused[model.id] = dict(old, reused=True)
         else:
             todo.append(job)
+            took = ((old or {}).get("seconds") or {}).get("total") or 0.0
+            guess[model.id] = (-took, -sum(len(b) for b in job["files"].values()))
+    todo.sort(key=lambda j: guess[j["model"]["id"]])     # the longest first, so none ends alone
     report = report or Report()
     report.start(len(models), len(reused))
     records = dict(reused)
@@ -52,9 +55,6 @@ def run_batch(inputs, out, jobs: int | None = None, timeout: float | None = 600.
             record = _store(out, job, result)
             records[job["model"]["id"]] = record
             report.done(record)
-    except KeyboardInterrupt:
-        kill_all()
-        raise
     finally:
         report.close()
         summary = _summary(records, settings, time.perf_counter() - started, len(reused))
@@ -129,9 +129,11 @@ def _results(jobs: list[dict], workers: int | None, scheduler: str | None):
         try:
             for f in as_completed(futures):
                 yield futures[f], f.result()
-        finally:
+        except BaseException:        # interrupted: stop the running jobs, not wait for them
             for f in futures:
                 f.cancel()
+            kill_all()
+            raise
 
 
 def _dask_results(jobs: list[dict], address: str):
@@ -143,6 +145,7 @@ def _dask_results(jobs: list[dict], address: str):
         client = Client(address, timeout="15s")
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot reach the Dask scheduler: {exc}", address) from None
+    futures = []
     try:
         keys = [f"archimedes-{j['model']['id']}-{j['digest'][:16]}" for j in jobs]
         futures = client.map(execute, jobs, key=keys, pure=False)
@@ -155,6 +158,9 @@ def _dask_results(jobs: list[dict], address: str):
                 yield job, {"record": failure(job, "failed", None, f"the Dask task failed: "
                                               f"{type(future.exception()).__name__}: {future.exception()}"),
                             "files": {}}
+    except BaseException:
+        client.cancel(futures)
+        raise
     finally:
         client.close()
 
