@@ -299,8 +299,11 @@ def cmd_run(args) -> int:
     from .planner import plan_assembly
     from .planner.plan import write_plan
 
+    from .compiler.workcell import load_workcell
+
     asm = _assembly(args.assembly)
     dirs, disabled, params = _rules_setup(args)
+    load_workcell(args.workcell)                    # a bad workcell stops the run before any output
     out = Path(args.out)
     plan = write_plan(plan_assembly(asm, params, dirs, disabled, args.budget), out / "plan.yaml")
     targets = sorted(registry(args.targets or ()))

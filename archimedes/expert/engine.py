@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
-from ..errors import InputError
+from ..errors import ArchimedesError, InputError
 from ..experta_compat import KnowledgeEngine, Rule
 from ..resources import data_dir
 
@@ -72,7 +72,13 @@ class BaseEngine(KnowledgeEngine):
             facts = sorted(activation.facts, key=lambda f: f.get("__factid__", 0))
             self._current = Firing(fn.__name__, summary(fn), fn.__module__, [describe(f) for f in facts])
             self.firings.append(self._current)
-            activation.rule(self, **{k: v for k, v in activation.context.items() if not k.startswith("__")})
+            try:
+                activation.rule(self, **{k: v for k, v in activation.context.items() if not k.startswith("__")})
+            except ArchimedesError:
+                raise
+            except Exception as exc:   # a rule file is user data: its failure is named, not a crash
+                raise InputError(f"rule '{fn.__name__}' raised {type(exc).__name__}: {exc}",
+                                 _where_raised(exc, fn)) from None
             self._current = None
         self.running = False
 
@@ -90,6 +96,13 @@ class BaseEngine(KnowledgeEngine):
         if self._current is not None:
             self._current.effects.append(describe(fact))
         return fact
+
+
+def _where_raised(exc: Exception, fn) -> str:
+    """``file:line`` of the deepest frame of the rule's own file in the traceback."""
+    source = fn.__code__.co_filename
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if f.filename == source]
+    return f"{source}:{frames[-1].lineno}" if frames else source
 
 
 def summary(fn) -> str:

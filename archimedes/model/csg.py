@@ -57,7 +57,7 @@ def _polygon(points, where: Where, what: str) -> np.ndarray:
     return pts if area > 0 else pts[::-1]
 
 
-def _primitive(kind: str, value, where: Where) -> mf.Manifold:
+def _primitive(kind: str, value, where: Where, depth: int = 0) -> mf.Manifold:
     if kind == "stepped_cylinder":
         if not isinstance(value, list) or not value:
             raise where.error("stepped_cylinder must be a list of [diameter, height] steps")
@@ -90,7 +90,7 @@ def _primitive(kind: str, value, where: Where) -> mf.Manifold:
     # booleans
     if not isinstance(value, list) or not value:
         raise where.error(f"{kind} must be a list of shapes")
-    solids = [build_shape(v, where) for v in value]
+    solids = [build_shape(v, where, depth + 1) for v in value]
     if kind == "union":
         return mf.Manifold.batch_boolean(solids, mf.OpType.Add)
     if kind == "intersection":
@@ -149,14 +149,19 @@ def _holes(solid: mf.Manifold, holes, where: Where) -> mf.Manifold:
     return solid - mf.Manifold.batch_boolean(cutters, mf.OpType.Add)
 
 
-def build_shape(spec, where: Where) -> mf.Manifold:
+MAX_DEPTH = 64    # booleans nested deeper are not a design, and would exhaust the stack
+
+
+def build_shape(spec, where: Where, depth: int = 0) -> mf.Manifold:
     """The manifold3d solid for a shape mapping (see the module docstring)."""
     w = where.at(spec)
+    if depth > MAX_DEPTH:
+        raise w.error(f"shape booleans nested deeper than {MAX_DEPTH}")
     check_keys(spec, set(PRIMITIVES) | set(MODIFIERS), w)
     kinds = [k for k in PRIMITIVES if k in spec]
     if len(kinds) != 1:
         raise w.error(f"a shape needs exactly one of {', '.join(PRIMITIVES)}; got {kinds or 'none'}")
-    solid = _primitive(kinds[0], spec[kinds[0]], w.at(spec, kinds[0]))
+    solid = _primitive(kinds[0], spec[kinds[0]], w.at(spec, kinds[0]), depth)
     if "holes" in spec:
         solid = _holes(solid, spec["holes"], w.at(spec, "holes"))
     if "rotate" in spec or "translate" in spec:

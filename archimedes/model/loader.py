@@ -231,7 +231,7 @@ def _apply_labels(part: Part, spec, w: Where) -> None:
     mats = knowledge("materials")["materials"]
     if "category" in spec:
         cat = spec["category"]
-        if cat not in cats:
+        if not isinstance(cat, str) or cat not in cats:
             near = difflib.get_close_matches(str(cat), list(cats), n=1)
             hint = f" (did you mean '{near[0]}'?)" if near else \
                 " (add it to knowledge_base/categories.yaml)"
@@ -239,7 +239,7 @@ def _apply_labels(part: Part, spec, w: Where) -> None:
         part.category, part.category_inferred = cat, False
     if "material" in spec:
         mat = spec["material"]
-        if mat not in mats:
+        if not isinstance(mat, str) or mat not in mats:
             near = difflib.get_close_matches(str(mat), list(mats), n=1)
             hint = f" (did you mean '{near[0]}'?)" if near else \
                 " (add it to knowledge_base/materials.yaml)"

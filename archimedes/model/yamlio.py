@@ -69,6 +69,8 @@ def read_yaml(path: Path):
         raise InputError(f"YAML syntax error: {problem}", f"{path}{line}") from None
     except yaml.YAMLError as exc:
         raise InputError(f"YAML error: {exc}", str(path)) from None
+    except RecursionError:
+        raise InputError("YAML nested too deeply", str(path)) from None
 
 
 class Where:

@@ -80,7 +80,10 @@ class TcpModeler:
                                  self.address) from None
         if not line:
             raise InputError(f"the modeler server closed the connection ({op})", self.address)
-        reply = wire.decode(line)
+        try:
+            reply = wire.decode(line)
+        except wire.ProtocolError:
+            raise InputError(f"not a modeler server: its reply to {op} is not a JSON line", self.address) from None
         if not reply.get("ok"):           # a connection-level error (busy, timeout) has no id
             err = reply.get("error") or {}
             raise InputError(f"{err.get('code', 'error')}: {err.get('message', '')} ({op})", self.address)

@@ -1,0 +1,258 @@
+"""Hostile and malformed inputs through every entry point: each one ends with a clear
+one-line message naming the file or part, a non-zero exit, no traceback, and no output
+file left behind, whole or half-written. Then a fuzz of the YAML loader."""
+
+import json
+import os
+import socket
+import struct
+import threading
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+from archimedes.errors import InputError
+from archimedes.model.loader import assembly_from_spec
+
+BOX = "{box: [10, 10, 2]}"
+PIN_PLATE = f"""units: mm
+parts:
+  - {{name: plate, shape: {{box: [12, 12, 2], holes: [{{diameter: 2.04}}]}}}}
+  - {{name: pin, category: pin, shape: {{stepped_cylinder: [[2, 2], [3, 1]]}}}}
+"""
+RULE_HEAD = ("from archimedes.expert import RuleSet\nfrom archimedes.experta_compat import Rule\n"
+             "from archimedes.knowledge_base.facts import Part\n\n")
+
+
+def _stl_binary(triangles):
+    return b"\0" * 80 + struct.pack("<I", len(triangles)) + b"".join(
+        struct.pack("<12fH", 0, 0, 0, *[c for v in t for c in v], 0) for t in triangles)
+
+
+def _deep_union(depth):
+    shape = BOX
+    for _ in range(depth):
+        shape = "{union: [" + shape + "]}"
+    return f"units: mm\nparts:\n  - {{name: a, shape: {shape}}}\n"
+
+
+BOMB = "units: mm\na: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
+    f"{c}: &{c} [{', '.join([f'*{p}'] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi")) + "parts: *i\n"
+
+# (id, files {name: text or bytes}, command line, what the message must say)
+CASES = [
+    # the assembly YAML
+    ("empty-yaml", {"a.yaml": ""}, ["plan", "a.yaml"], "a.yaml: the file is empty"),
+    ("binary-yaml", {"a.yaml": b"\xff\xfe\x00\x01garbage"}, ["check", "a.yaml"], "a.yaml"),
+    ("yaml-syntax", {"a.yaml": "units: mm\nparts: [\n"}, ["check", "a.yaml"], "YAML syntax error"),
+    ("top-level-list", {"a.yaml": "- units: mm\n"}, ["check", "a.yaml"], "a.yaml"),
+    ("unknown-units", {"a.yaml": f"units: parsec\nparts:\n  - {{name: a, shape: {BOX}}}\n"},
+     ["check", "a.yaml"], "unknown units 'parsec'"),
+    ("no-shape", {"a.yaml": "units: mm\nparts:\n  - {name: a}\n"}, ["check", "a.yaml"], "part 'a'"),
+    ("two-shapes", {"a.yaml": f"units: mm\nparts:\n  - {{name: a, shape: {BOX}, mesh: a.stl}}\n"},
+     ["check", "a.yaml"], "exactly one of"),
+    ("negative-box", {"a.yaml": "units: mm\nparts:\n  - {name: a, shape: {box: [1, -1, 1]}}\n"},
+     ["check", "a.yaml"], "must be positive"),
+    ("nan-pose", {"a.yaml": f"units: mm\nparts:\n  - {{name: a, shape: {BOX}, pose: {{translate: [.nan, 0, 0]}}}}\n"},
+     ["check", "a.yaml"], "part 'a'"),
+    ("infinite-size", {"a.yaml": "units: mm\nparts:\n  - {name: a, shape: {box: [1e400, 1, 1]}}\n"},
+     ["check", "a.yaml"], "part 'a'"),
+    ("duplicate-part", {"a.yaml": f"units: mm\nparts:\n  - {{name: a, shape: {BOX}}}\n  - {{name: a, shape: {BOX}}}\n"},
+     ["check", "a.yaml"], "'a'"),
+    ("duplicate-key", {"a.yaml": "units: mm\nunits: cm\nparts: []\n"}, ["check", "a.yaml"], "duplicate key"),
+    ("alias-bomb", {"a.yaml": BOMB}, ["check", "a.yaml"], "a.yaml"),
+    ("deep-nesting", {"a.yaml": _deep_union(3000)}, ["check", "a.yaml"], "a.yaml"),
+    ("interpenetrating", {"a.yaml": f"units: mm\nparts:\n  - {{name: a, shape: {BOX}}}\n"
+                                    f"  - {{name: b, shape: {BOX}, pose: {{translate: [2, 0, 0]}}}}\n"},
+     ["plan", "a.yaml"], "interpenetrate"),
+    ("weld-unknown-part", {"a.yaml": PIN_PLATE + "welds:\n  - {name: w, parts: [plate, pni], points: [[0, 0, 2]]}\n"},
+     ["check", "a.yaml"], "'pni'"),
+    ("subassembly-unknown-part", {"a.yaml": PIN_PLATE + "subassemblies:\n  - {name: s, parts: [plate, bolt]}\n"},
+     ["check", "a.yaml"], "'bolt'"),
+    # mesh, drawing and scene files
+    ("stl-garbage", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.stl}\n", "a.stl": b"solid?\x00\x01" * 20},
+     ["check", "a.yaml"], "a.stl"),
+    ("stl-empty", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.stl}\n", "a.stl": b""},
+     ["check", "a.yaml"], "a.stl"),
+    ("stl-open-sheet", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.stl}\n",
+                        "a.stl": _stl_binary([[(0, 0, 0), (10, 0, 0), (0, 10, 0)], [(10, 0, 0), (10, 10, 1), (0, 10, 0)]])},
+     ["check", "a.yaml"], "a.stl"),
+    ("obj-nan", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.obj}\n",
+                 "a.obj": "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"},
+     ["check", "a.yaml"], "a.obj"),
+    ("mesh-unknown-format", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.xyz}\n", "a.xyz": "1 2 3\n"},
+     ["check", "a.yaml"], "a.xyz"),
+    ("mesh-is-a-folder", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: sub}\n", "sub/x": "x"},
+     ["check", "a.yaml"], "sub"),
+    ("glb-garbage", {"s.glb": b"glTF\x02\x00\x00\x00garbage"}, ["check", "s.glb"], "s.glb"),
+    ("dxf-garbage", {"a.yaml": "units: mm\nparts:\n  - {name: a, dxf: a.dxf}\n", "a.dxf": "0\nSECTION\n2\nNONSENSE\n"},
+     ["check", "a.yaml"], "a.dxf"),
+    ("dxf-no-outline", {"a.yaml": "units: mm\nparts:\n  - {name: a, dxf: a.dxf}\n", "a.dxf": "DXF_LINE_ONLY"},
+     ["check", "a.yaml"], "a.dxf"),
+    # rule files and the rules config
+    ("rule-syntax", {"r/bad.py": "def (:\n"}, ["rules", "--rules", "r"], "bad.py:1"),
+    ("rule-import", {"r/bad.py": "import no_such_module_here\n"}, ["rules", "--rules", "r"], "no_such_module_here"),
+    ("rule-raises", {"r/boom.py": RULE_HEAD + "class Boom(RuleSet):\n    @Rule(Part(name='pin'))\n"
+                                              "    def boom_now(self):\n        \"\"\"Explodes.\"\"\"\n        1 / 0\n",
+                     "a.yaml": PIN_PLATE}, ["plan", "a.yaml", "--rules", "r"], "boom_now"),
+    ("rules-missing-dir", {}, ["plan", "tall_stack", "--rules", "nowhere"], "rules directory not found"),
+    ("config-unknown-key", {"c.yaml": "disabled_rulez: [x]\n"}, ["rules", "--config", "c.yaml"], "disabled_rulez"),
+    # plans given to compile, answers files
+    ("plan-garbage", {"p.json": "{not json"}, ["compile", "p.json", "--target", "vplus", "--out", "out"], "p.json"),
+    ("plan-wrong-schema", {"p.yaml": "steps: 3\n"}, ["compile", "p.yaml", "--target", "vplus", "--out", "out"], "p.yaml"),
+    ("plan-missing", {}, ["compile", "p.yaml", "--target", "vplus", "--out", "out"], "p.yaml"),
+    ("answers-unknown-part", {"ans.yaml": "split: [channel_a, pin_z]\n"},
+     ["plan", "two_handed", "--no-discovery", "--answers", "ans.yaml", "--out", "out/plan.yaml"], "pin_z"),
+    ("answers-no-split", {"ans.yaml": "halves: []\n"},
+     ["plan", "two_handed", "--no-discovery", "--answers", "ans.yaml"], "split"),
+    ("workcell-garbage", {"cell.yaml": "robot: [1, 2\n"}, ["run", "tall_stack", "--workcell", "cell.yaml", "--out", "out"],
+     "cell.yaml"),
+    ("simulate-no-plan", {"out/x": "x"}, ["simulate", "out"], "no plan.yaml"),
+    # batches and the modeler service
+    ("manifest-loop", {"m.txt": "m.txt\n"}, ["batch", "m.txt", "--out", "out"], "includes itself"),
+    ("batch-empty-folder", {"empty/.keep": ""}, ["batch", "empty", "--out", "out"], "no models found"),
+    ("modeler-not-a-server", {}, ["plan", "tall_stack", "--modeler", "GARBAGE_SERVER"], "modeler"),
+    ("serve-beyond-loopback", {}, ["modeler", "serve", "--host", "0.0.0.0", "--port", "0"], "needs a shared token"),
+]
+
+
+def _garbage_server():
+    """A TCP server that answers anything with an HTTP error page."""
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen()
+
+    def serve():
+        while True:
+            try:
+                conn, _ = srv.accept()
+            except OSError:
+                return
+            conn.recv(1 << 16)
+            conn.sendall(b"HTTP/1.0 400 Bad Request\r\n\r\n<html>no</html>\n")
+            conn.close()
+
+    threading.Thread(target=serve, daemon=True).start()
+    return srv
+
+
+def _dxf_line_only(path):
+    import ezdxf
+
+    doc = ezdxf.new()
+    doc.modelspace().add_line((0, 0), (10, 0))
+    doc.saveas(path)
+
+
+@pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
+def test_a_hostile_input_gets_one_clear_line(case, tmp_path, run_cli, monkeypatch):
+    name, files, args, message = case
+    monkeypatch.chdir(tmp_path)
+    for rel, body in files.items():
+        path = tmp_path / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if body == "DXF_LINE_ONLY":
+            _dxf_line_only(path)
+        else:
+            path.write_bytes(body if isinstance(body, bytes) else body.encode())
+    before = {p for p in tmp_path.rglob("*")}
+    server = None
+    if "GARBAGE_SERVER" in args:
+        server = _garbage_server()
+        args = [a.replace("GARBAGE_SERVER", f"tcp://127.0.0.1:{server.getsockname()[1]}") for a in args]
+    try:
+        code, out, err = run_cli(*args)
+    finally:
+        if server is not None:
+            server.close()
+    assert code != 0, out
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("archimedes: "), err
+    assert message in lines[0], err
+    assert "Traceback" not in err and "internal error" not in err, err
+    left = {p for p in tmp_path.rglob("*")} - before
+    assert not [p for p in left if p.is_file()], f"left behind: {sorted(map(str, left))}"
+
+
+def test_there_are_at_least_thirty_distinct_cases():
+    assert len({c[0] for c in CASES}) == len(CASES) >= 30
+    entry_points = {c[2][0] for c in CASES}
+    assert entry_points >= {"check", "plan", "rules", "compile", "run", "simulate", "batch", "modeler"}
+
+
+# --- fuzzing the YAML loader ------------------------------------------------------------
+
+hostile = (st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=True)
+           | st.text(max_size=6) | st.lists(st.integers(-3, 3), max_size=4) | st.just({"x": 1}))
+
+
+def maybe(valid):
+    """Mostly a valid value, sometimes (one in fifteen) a hostile one in its place."""
+    return st.integers(0, 14).flatmap(lambda k: hostile if k == 14 else valid)
+
+
+size = st.floats(0.2, 30)
+hole = st.fixed_dictionaries({"diameter": maybe(st.floats(0.1, 8))},
+                             optional={"at": maybe(st.lists(st.floats(-10, 10), min_size=2, max_size=2)),
+                                       "depth": maybe(size), "axis": maybe(st.sampled_from([[0, 0, -1], [1, 0, 0]]))})
+primitive = st.one_of(
+    st.fixed_dictionaries({"box": maybe(st.lists(maybe(size), min_size=3, max_size=3))}),
+    st.fixed_dictionaries({"stepped_cylinder": maybe(st.lists(maybe(st.lists(maybe(size), min_size=2, max_size=2)),
+                                                              min_size=1, max_size=3))}),
+    st.fixed_dictionaries({"cylinder": maybe(st.fixed_dictionaries({"diameter": maybe(size),
+                                                                    "height": maybe(size)}))}),
+)
+shape = st.tuples(primitive, st.lists(hole, max_size=2), st.booleans()).map(
+    lambda t: dict(t[0], holes=t[1]) if t[2] else t[0])
+part = st.fixed_dictionaries({"shape": maybe(shape)}, optional={
+    "category": maybe(st.sampled_from(["pin", "disk", "plate", "shaft"])),
+    "material": maybe(st.sampled_from(["steel", "brass", "aluminium"])),
+    "rotate": maybe(st.lists(st.floats(-180, 180), min_size=3, max_size=3)),
+    "color": maybe(st.lists(st.floats(0, 1), min_size=3, max_size=3)),
+})
+
+
+@st.composite
+def specs(draw):
+    """An assembly spec: parts 40 mm apart (so valid ones never touch), then hostile
+    values in some places and, now and then, a key that does not belong."""
+    parts = []
+    for i, p in enumerate(draw(st.lists(part, min_size=1, max_size=4))):
+        p = dict(p, name=draw(maybe(st.just(f"p{i}"))))
+        rot = p.pop("rotate", None)
+        p["pose"] = draw(maybe(st.just({"translate": [40.0 * i, 0, 0], **({"rotate": rot} if rot else {})})))
+        parts.append(p)
+    spec = {"units": draw(maybe(st.sampled_from(["mm", "cm", "in"]))), "parts": draw(maybe(st.just(parts)))}
+    extra = draw(st.sampled_from([None, None, None, "welds", "subassemblies", "bogus"]))
+    if extra:
+        spec[extra] = draw(hostile | st.just([{"name": "w", "parts": ["p0", "p1"], "points": [[0, 0, 0]]}]))
+    return spec
+
+
+FUZZ_EXAMPLES = int(os.environ.get("ARCHIMEDES_FUZZ_EXAMPLES", "300"))
+
+
+@settings(max_examples=FUZZ_EXAMPLES, deadline=None, suppress_health_check=list(HealthCheck))
+@given(spec=specs())
+def test_the_yaml_loader_refuses_or_accepts_but_never_crashes(spec, tmp_path_factory):
+    """Set ``ARCHIMEDES_FUZZ_EXAMPLES=10000`` for the long run."""
+    text = yaml.safe_dump(spec, allow_unicode=True)
+    folder = tmp_path_factory.mktemp("fuzz")
+    path = folder / "assembly.yaml"
+    path.write_text(text, encoding="utf-8")
+    from archimedes.model import load_assembly
+
+    try:
+        asm = load_assembly(path)
+    except InputError as exc:
+        assert str(exc) and "\n" not in str(exc)
+        event("refused: " + exc.message.split(" ")[0])
+        return
+    event("loaded")
+    assert asm.parts and all(len(p.faces) >= 4 for p in asm.parts.values())
+    # what loads from a file loads the same from spec data
+    again = assembly_from_spec(json.loads(json.dumps(spec)) if "nan" not in text.lower() else spec,
+                               str(folder / "spec"))
+    assert list(again.parts) == list(asm.parts)
