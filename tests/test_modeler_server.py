@@ -233,8 +233,15 @@ def test_clients_beyond_the_limit_are_told_the_server_is_busy(stack):
         with TcpModeler(srv.address, stack):
             with pytest.raises(InputError, match="busy|closed"):
                 TcpModeler(srv.address, stack)
-        with TcpModeler(srv.address, stack) as again:      # the slot is free again
-            assert again.part_names() == stack.names
+        for _ in range(50):                    # the slot frees once the server sees the hang-up
+            try:
+                with TcpModeler(srv.address, stack) as again:
+                    assert again.part_names() == stack.names
+                break
+            except InputError:
+                time.sleep(0.05)
+        else:
+            pytest.fail("the slot never came free")
     finally:
         srv.shutdown()
         srv.server_close()
