@@ -385,6 +385,28 @@ def cmd_batch(args) -> int:
     return 0 if summary["counts"]["ok"] == len(summary["models"]) else 3
 
 
+def cmd_bench(args) -> int:
+    """Time the stages over growing assemblies; exit 0 when every target is met, 1 if not."""
+    from .bench.run import format_targets, header, run_bench
+    from .errors import InputError
+
+    try:
+        sizes = [int(x) for x in args.sizes.split(",") if x]
+    except ValueError:
+        raise InputError("sizes are whole numbers of parts, comma-separated", "--sizes") from None
+    families = [f for f in args.families.split(",") if f]
+    for f in families:
+        if f not in ("stack", "multi"):
+            raise InputError(f"unknown family '{f}' (families: stack, multi)", "--families")
+    print(header(), flush=True)
+    report = run_bench(sizes, families, naive=not args.no_naive, simulate=args.simulate, limit=args.limit,
+                       out=args.out, echo=lambda line: print(line, flush=True))
+    print("\n".join(format_targets(report)))
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0 if all(t["met"] for t in report["targets"]) else 1
+
+
 def _interrupt(*_):
     raise KeyboardInterrupt
 
@@ -534,6 +556,16 @@ def build_parser() -> argparse.ArgumentParser:
     workcell_option(p)
     rule_options(p)
     p.set_defaults(func=cmd_batch)
+
+    p = sub.add_parser("bench", help="stage times and memory over growing assemblies, against the targets")
+    p.add_argument("--sizes", default="13,50,200,1000", help="numbers of parts (default 13,50,200,1000)")
+    p.add_argument("--families", default="stack,multi",
+                   help="stack (pins and disks, like the pattern wheel) and multi (pinned from three sides)")
+    p.add_argument("--limit", type=float, default=120.0, metavar="S", help="seconds a case may take (default 120)")
+    p.add_argument("--no-naive", action="store_true", help="skip the naive baseline")
+    p.add_argument("--simulate", action="store_true", help="also time the pattern wheel's simulation")
+    p.add_argument("--out", help="write the report as JSON")
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser("modeler", help="the modeler as a network service")
     msub = p.add_subparsers(dest="modeler_command", metavar="ACTION", required=True)

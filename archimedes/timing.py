@@ -16,10 +16,11 @@ class StageClock:
     ['load']
     """
 
-    def __init__(self, on_start=None):
+    def __init__(self, on_start=None, on_end=None):
         self.seconds: dict[str, float] = {}
         self.current: str | None = None
         self._on_start = on_start
+        self._on_end = on_end
 
     @contextmanager
     def __call__(self, stage: str):
@@ -31,6 +32,8 @@ class StageClock:
             yield
         finally:
             self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - start
+            if self._on_end is not None:
+                self._on_end(stage, self.seconds[stage])
         self.current = None      # left set when the stage raised: the record names it
 
 

@@ -39,3 +39,34 @@ def pin_stack_spec(n: int) -> dict:
 
 def pin_stack(n: int) -> Assembly:
     return assembly_from_spec(pin_stack_spec(n), f"pin_stack_{n}")
+
+
+def side_pinned_spec(n: int) -> dict:
+    """About ``n`` parts in a multi-direction family: a row of blocks, each pinned from
+    the top and from both sides (+x and -x), so the precedence uses three directions.
+
+    Block ``k`` takes pins ``k_top``, ``k_left`` and ``k_right``; blocks stand 30 mm
+    apart so pins of neighbours never meet.
+    """
+    blocks = max(1, round(n / 4))
+    pin = {"stepped_cylinder": [[2.0, 5.0], [3.2, 1.0]]}
+    parts = []
+    for k in range(blocks):
+        x = 30.0 * k
+        parts.append({"name": f"block_{k}", "category": "plate", "pose": {"translate": [x, 0, 0]},
+                      "shape": {"box": [20, 20, 20], "holes": [
+                          {"diameter": 2.04, "at": [0, 0]},
+                          {"diameter": 2.04, "at": [10, 0, 10], "axis": [-1, 0, 0], "depth": 6},
+                          {"diameter": 2.04, "at": [-10, 0, 10], "axis": [1, 0, 0], "depth": 6}]}})
+        parts.append({"name": f"pin_{k}_top", "category": "pin", "shape": pin, "pose": {"translate": [x, 0, 15]}})
+        parts.append({"name": f"pin_{k}_right", "category": "pin", "shape": pin,
+                      "pose": {"translate": [x + 5, 0, 10], "rotate": [0, 90, 0]}})
+        parts.append({"name": f"pin_{k}_left", "category": "pin", "shape": pin,
+                      "pose": {"translate": [x - 5, 0, 10], "rotate": [0, -90, 0]}})
+    return {"assembly": f"side_pinned_{len(parts)}", "units": "mm", "parts": parts}
+
+
+FAMILIES = {
+    "stack": lambda n: pin_stack_spec(max(2, (n + 1) // 2)),     # 2k - 1 parts, like the pattern wheel
+    "multi": side_pinned_spec,
+}

@@ -174,11 +174,12 @@ def candidate_directions(contacts: nx.Graph) -> list[tuple]:
     return dirs
 
 
-def analyze(asm: Assembly, modeler: Modeler) -> Relations:
-    """Deduce the relations of ``asm`` from its geometry (see the module docstring)."""
+def analyze(asm: Assembly, modeler: Modeler, oracle_type=BlockingOracle) -> Relations:
+    """Deduce the relations of ``asm`` from its geometry (see the module docstring);
+    ``oracle_type`` is the benchmark's hook for its naive baseline."""
     contacts = contact_graph(asm, modeler)
     directions = candidate_directions(contacts)
-    oracle = BlockingOracle(asm, modeler)
+    oracle = oracle_type(asm, modeler)
     names = asm.names
 
     blocking = {}

@@ -1,0 +1,165 @@
+"""``archimedes bench``: stage times and memory over growing assemblies, against targets.
+
+Each case (a family, a size, the real pipeline or the naive baseline) runs in its own
+process (:mod:`.worker`), so imports are not timed, memory is the case's own, and a case
+over the time limit is stopped with the stages it finished kept. Larger sizes of a case
+that hit the limit are not tried.
+"""
+
+from __future__ import annotations
+
+import json
+import queue
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+
+from ..fileio import atomic_write
+
+STAGES = ("load", "relations", "plan", "compile", "simulate")
+TARGETS = {"wheel_pipeline_s": 0.3, "parts_200_s": 5.0, "parts_1000_s": 60.0, "exponent": 1.3, "speedup_200": 10.0}
+
+
+def run_case(case: dict, limit: float) -> dict:
+    """Run one case in a child process; the stages it finished within ``limit`` seconds."""
+    proc = subprocess.Popen([sys.executable, "-P", "-m", "archimedes.bench.worker", json.dumps(case)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True)
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout] + [lines.put(None)], daemon=True).start()
+    result = dict(case, stages={}, outcome=None, parts=None)
+    deadline = time.monotonic() + limit
+    while True:
+        try:
+            line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            proc.kill()
+            result["outcome"] = f"over the {limit:g} s limit"
+            break
+        if line is None:
+            break
+        data = json.loads(line)
+        if "stage" in data:
+            result["stages"][data.pop("stage")] = data
+        else:
+            result.update(data)
+    proc.wait()
+    if result["outcome"] is None:
+        err = proc.stderr.read().strip().splitlines()
+        result["outcome"] = f"failed: {err[-1] if err else proc.returncode}"
+    timed = [s for s in ("relations", "plan", "compile") if s in result["stages"]]
+    result["pipeline_s"] = round(sum(result["stages"][s]["seconds"] for s in ["load", *timed]
+                                     if s in result["stages"]), 4)
+    result["peak_mb"] = max((s["peak_mb"] for s in result["stages"].values()), default=None)
+    return result
+
+
+def growth_exponent(points: list[tuple[int, float]]) -> float | None:
+    """The least-squares slope of log(time) on log(parts), over cases above 10 ms."""
+    pts = [(n, t) for n, t in points if n and t and t > 0.01]
+    if len(pts) < 2:
+        return None
+    x, y = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+    return round(float(np.polyfit(x, y, 1)[0]), 2)
+
+
+def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: bool = True,
+              simulate: bool = False, limit: float = 120.0, out=None, echo=print) -> dict:
+    cases = [{"family": "pattern_wheel", "size": 13, "mode": "pipeline", "simulate": simulate}]
+    for family in families:
+        for mode in ("pipeline", "naive") if naive else ("pipeline",):
+            cases += [{"family": family, "size": n, "mode": mode} for n in sizes]
+    results, hit_limit = [], set()
+    for case in cases:
+        key = (case["family"], case["mode"])
+        if key in hit_limit:
+            results.append(dict(case, stages={}, parts=None, outcome="not run: a smaller size hit the limit",
+                                pipeline_s=None, peak_mb=None))
+            continue
+        r = run_case(case, limit)
+        if r["outcome"].startswith("over"):
+            hit_limit.add(key)
+        results.append(r)
+        echo(_row(r))
+    report = {"schema": "archimedes.bench/1", "limit_s": limit, "cases": results,
+              "exponents": _exponents(results), "targets": _targets(results)}
+    if out:
+        atomic_write(out, json.dumps(report, indent=2, sort_keys=True) + "\n")
+    return report
+
+
+def _exponents(results) -> dict:
+    out = {}
+    for family in sorted({r["family"] for r in results if r["family"] != "pattern_wheel"}):
+        for mode in ("pipeline", "naive"):
+            for stage in ("relations", "plan"):
+                pts = [(r["parts"], r["stages"][stage]["seconds"]) for r in results
+                       if r["family"] == family and r["mode"] == mode and stage in r["stages"]]
+                e = growth_exponent(pts)
+                if e is not None:
+                    out[f"{family}/{mode}/{stage}"] = e
+    return out
+
+
+def _find(results, family, mode, near):
+    rs = [r for r in results if r["family"] == family and r["mode"] == mode and r["size"] == near]
+    return rs[0] if rs else None
+
+
+def _targets(results) -> list[dict]:
+    """Each target with what was measured and whether it is met (None: not measured)."""
+    rows = []
+
+    def add(name, goal, value, better="lower"):
+        met = None if value is None else (value <= goal if better == "lower" else value >= goal)
+        rows.append({"target": name, "goal": goal, "measured": value, "met": met})
+
+    wheel = _find(results, "pattern_wheel", "pipeline", 13)
+    add("pattern wheel pipeline, model to every target (s)", TARGETS["wheel_pipeline_s"],
+        wheel["pipeline_s"] if wheel and "compile" in wheel["stages"] else None)
+    for n, key in ((200, "parts_200_s"), (1000, "parts_1000_s")):
+        r = _find(results, "stack", "pipeline", n)
+        done = r and "compile" in r["stages"]
+        add(f"stack of {n} parts, pipeline (s)", TARGETS[key], r["pipeline_s"] if done else None)
+    exps = _exponents(results)
+    worst = max((v for k, v in exps.items() if "/pipeline/" in k), default=None)
+    add("growth of relations and planning (exponent)", TARGETS["exponent"], worst)
+    smart, slow = _find(results, "stack", "pipeline", 200), _find(results, "stack", "naive", 200)
+
+    def rp(r):
+        return sum(r["stages"][s]["seconds"] for s in ("relations", "plan")) \
+            if r and all(s in r["stages"] for s in ("relations", "plan")) else None
+
+    a, b = rp(smart), rp(slow)
+    add("speed-up over the naive baseline at 200 parts (x)", TARGETS["speedup_200"],
+        round(b / a, 1) if a and b else None, better="higher")
+    return rows
+
+
+def _row(r) -> str:
+    cells = [f"{r['family']:<13} {r['mode']:<8} {str(r['parts'] or '-'):>5}"]
+    for s in STAGES:
+        v = r["stages"].get(s, {}).get("seconds")
+        cells.append(f"{v:>9.3f}" if v is not None else f"{'-':>9}")
+    peak = r.get("peak_mb")
+    cells.append(f"{peak:>8.0f}" if peak else f"{'-':>8}")
+    return " ".join(cells) + f"  {r['outcome']}"
+
+
+def header() -> str:
+    return (f"{'family':<13} {'mode':<8} {'parts':>5} " + " ".join(f"{s + ' s':>9}" for s in STAGES)
+            + f" {'peak MB':>8}  outcome")
+
+
+def format_targets(report: dict) -> list[str]:
+    lines = ["targets:"]
+    for t in report["targets"]:
+        state = {True: "met", False: "MISSED", None: "not measured"}[t["met"]]
+        lines.append(f"  {t['target']:<52} goal {t['goal']:>6g}  measured "
+                     f"{'-' if t['measured'] is None else t['measured']:>8}  {state}")
+    if report["exponents"]:
+        lines.append("growth exponents (time ~ parts^k): " + ", ".join(
+            f"{k} {v:g}" for k, v in sorted(report["exponents"].items())))
+    return lines

@@ -1,0 +1,127 @@
+"""One benchmark case in its own process: ``python -m archimedes.bench.worker CASE_JSON``.
+
+It prints one JSON line a stage as the stage ends (``{"stage", "seconds", "peak_mb",
+"grew_mb"}``) and a last line with what was made, so the runner keeps the stages done
+even when it stops a case at its limit. Memory is the process's resident set, sampled
+every 5 ms by a thread: ``peak_mb`` is its high-water mark during the stage, and
+``grew_mb`` how far that stands above where the stage began.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+import threading
+import time
+
+
+class RssSampler:
+    """The resident set size of this process, sampled in a thread."""
+
+    def __init__(self, interval: float = 0.005):
+        import os
+
+        self._page = os.sysconf("SC_PAGE_SIZE") / 2**20
+        self.interval = interval
+        self.start_mb = self.peak_mb = self.now()
+        threading.Thread(target=self._run, daemon=True).start()
+
+    def now(self) -> float:
+        with open("/proc/self/statm") as fh:
+            return int(fh.read().split()[1]) * self._page
+
+    def _run(self) -> None:
+        while True:
+            self.peak_mb = max(self.peak_mb, self.now())
+            time.sleep(self.interval)
+
+    def reset(self) -> None:
+        self.start_mb = self.peak_mb = self.now()
+
+
+def _emit(data: dict) -> None:
+    print(json.dumps(data), flush=True)
+
+
+def run_case(case: dict) -> None:
+    from ..model.generate import FAMILIES
+    from ..model.loader import assembly_from_spec
+    from ..timing import StageClock
+
+    rss = RssSampler()
+
+    def ended(stage, seconds):
+        rss.peak_mb = max(rss.peak_mb, rss.now())
+        _emit({"stage": stage, "seconds": round(seconds, 4), "peak_mb": round(rss.peak_mb, 1),
+               "grew_mb": round(rss.peak_mb - rss.start_mb, 1)})
+
+    clock = StageClock(on_start=lambda _: rss.reset(), on_end=ended)
+    with clock("load"):
+        if case["family"] == "pattern_wheel":
+            from ..model import load_assembly
+
+            asm = load_assembly("pattern_wheel")
+        else:
+            asm = assembly_from_spec(FAMILIES[case["family"]](case["size"]), f"{case['family']}_{case['size']}")
+    _emit({"parts": len(asm.parts)})
+    if case["mode"] == "naive":
+        _naive(asm, clock)
+    else:
+        _pipeline(asm, clock, case.get("simulate", False))
+
+
+def _pipeline(asm, clock, simulate: bool) -> None:
+    from ..compiler.compile import compile_plan
+    from ..compiler.skeleton import registry
+    from ..compiler.workcell import load_workcell
+    from ..expert import load_params
+    from ..modeler import ManifoldModeler
+    from ..planner import plan_assembly
+    from ..planner.plan import write_plan
+    from ..planner.search import PlanningError
+
+    params = load_params()
+    modeler = {}
+
+    def opener(a):
+        modeler[a.name] = ManifoldModeler(a)
+        return modeler[a.name]
+
+    try:
+        result = plan_assembly(asm, params, open_modeler=opener, clock=clock)
+    except PlanningError as exc:
+        _emit({"outcome": "no plan", "reason": exc.message[:200]})
+        return
+    with tempfile.TemporaryDirectory() as out:
+        with clock("compile"):                  # the plan file and every target
+            plan = write_plan(result, f"{out}/plan.yaml")
+            cell = load_workcell()
+            compile_plan(plan, asm, modeler[asm.name], cell, params, sorted(registry()), out)
+        if simulate:
+            from ..sim.simulate import fixture_meshes, simulate as run_sim
+
+            text = open(f"{out}/{asm.name}.sim", encoding="utf-8").read()
+            with clock("simulate"):
+                run_sim(plan, asm, modeler[asm.name], cell, params, "sim", f"{out}/sim", None, text,
+                        fixture_meshes(plan, out), frames=False)
+    _emit({"outcome": "planned", "steps": len(plan["steps"]), "cost": plan["cost"]["total"]})
+
+
+def _naive(asm, clock) -> None:
+    from ..expert import load_params
+    from ..modeler import ManifoldModeler
+    from ..relations import analyze
+    from .naive import NaiveBlockingOracle, naive_plan
+
+    params = load_params()
+    modeler = ManifoldModeler(asm)
+    with clock("relations"):
+        rel = analyze(asm, modeler, oracle_type=NaiveBlockingOracle)
+    with clock("plan"):
+        seq, steps = naive_plan(asm, rel, modeler, params)
+    _emit({"outcome": "planned" if seq else "no plan", "steps_judged": steps})
+
+
+if __name__ == "__main__":
+    run_case(json.loads(sys.argv[1]))
