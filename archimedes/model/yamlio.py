@@ -106,14 +106,22 @@ def check_keys(node, allowed: set[str], where: Where, required: set[str] = froze
             raise where.at(node).error(f"missing key '{key}'")
 
 
+MAGNITUDE = 1e6      # no length of a mechanical assembly is a million units (nor its inverse)
+
+
 def number(value, where: Where, what: str, positive: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise where.error(f"{what} must be a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise where.error(f"{what} must be finite, got a {len(str(value))}-digit number") from None
     if value != value or value in (float("inf"), float("-inf")):
         raise where.error(f"{what} must be finite, got {value!r}")
     if positive and value <= 0:
         raise where.error(f"{what} must be positive, got {value:g}")
+    if abs(value) > MAGNITUDE or (positive and value < 1 / MAGNITUDE):
+        raise where.error(f"{what} {value:g} is out of range (from 1e-6 to 1e6)")
     return value
 
 

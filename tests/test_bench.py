@@ -1,0 +1,37 @@
+"""The benchmark: growth exponents are fitted right, a case reports its stages and memory,
+a case over its limit is stopped with what it finished, and targets say met or missed."""
+
+import pytest
+
+from archimedes.bench.run import growth_exponent, run_bench, run_case
+from archimedes.model.generate import FAMILIES
+from archimedes.model.loader import assembly_from_spec
+
+
+def test_the_growth_exponent_is_the_log_log_slope():
+    assert growth_exponent([(10, 0.5), (100, 0.5 * 10**1.3), (1000, 0.5 * 100**1.3)]) == pytest.approx(1.3)
+    assert growth_exponent([(10, 0.001), (100, 0.002)]) is None          # too fast to fit
+    assert growth_exponent([(10, 1.0)]) is None
+
+
+@pytest.mark.parametrize("family,n", [("stack", 13), ("stack", 50), ("multi", 12), ("multi", 48)])
+def test_families_have_the_size_asked(family, n):
+    asm = assembly_from_spec(FAMILIES[family](n), f"{family}_{n}")
+    assert abs(len(asm.parts) - n) <= 1
+
+
+def test_a_small_bench_reports_stages_memory_and_targets(tmp_path):
+    report = run_bench(sizes=(3, 5), families=("stack",), limit=120, out=tmp_path / "b.json", echo=lambda _: None)
+    cases = {(c["family"], c["mode"], c["size"]): c for c in report["cases"]}
+    wheel = cases[("pattern_wheel", "pipeline", 13)]
+    assert wheel["outcome"] == "planned" and wheel["parts"] == 13
+    assert set(wheel["stages"]) == {"load", "relations", "plan", "compile"}
+    assert all(s["seconds"] > 0 and s["peak_mb"] > 20 for s in wheel["stages"].values())
+    assert cases[("stack", "naive", 5)]["outcome"] == "planned"
+    assert [t["met"] for t in report["targets"]][1:3] == [None, None]    # 200 and 1000 parts not run
+    assert (tmp_path / "b.json").read_text().startswith("{")
+
+
+def test_a_case_over_its_limit_keeps_the_stages_it_finished():
+    r = run_case({"family": "stack", "size": 41, "mode": "naive"}, limit=3.0)
+    assert r["outcome"] == "over the 3 s limit" and "load" in r["stages"] and "plan" not in r["stages"]
