@@ -374,11 +374,14 @@ def cmd_batch(args) -> int:
 
     from .batch import run_batch
 
-    signal.signal(signal.SIGTERM, _interrupt)      # stopped like Ctrl-C: jobs killed, summary kept
     targets = [t for x in args.compile or [] for t in x.split(",") if t]
-    summary = run_batch(args.inputs, args.out, jobs=args.jobs, timeout=args.timeout or None,
-                        scheduler=args.scheduler, targets=targets, budget=args.budget, rules=args.rules,
-                        config=args.config, workcell=args.workcell, force=args.force, retry=args.retry)
+    before = signal.signal(signal.SIGTERM, _interrupt)   # stopped like Ctrl-C: jobs killed, summary kept
+    try:
+        summary = run_batch(args.inputs, args.out, jobs=args.jobs, timeout=args.timeout or None,
+                            scheduler=args.scheduler, targets=targets, budget=args.budget, rules=args.rules,
+                            config=args.config, workcell=args.workcell, force=args.force, retry=args.retry)
+    finally:
+        signal.signal(signal.SIGTERM, before)
     counts = ", ".join(f"{n} {s}" for s, n in summary["counts"].items() if n)
     print(f"{len(summary['models'])} models: {counts} ({summary['reused']} up to date, {summary['ran']} run, "
           f"{summary['seconds']:.1f} s); wrote {args.out}/summary.json and summary.csv")
@@ -394,10 +397,12 @@ def cmd_bench(args) -> int:
         sizes = [int(x) for x in args.sizes.split(",") if x]
     except ValueError:
         raise InputError("sizes are whole numbers of parts, comma-separated", "--sizes") from None
+    from .model.generate import FAMILIES
+
     families = [f for f in args.families.split(",") if f]
     for f in families:
-        if f not in ("stack", "multi"):
-            raise InputError(f"unknown family '{f}' (families: stack, multi)", "--families")
+        if f not in FAMILIES:
+            raise InputError(f"unknown family '{f}' (families: {', '.join(FAMILIES)})", "--families")
     print(header(), flush=True)
     report = run_bench(sizes, families, naive=not args.no_naive, simulate=args.simulate, limit=args.limit,
                        out=args.out, echo=lambda line: print(line, flush=True))
