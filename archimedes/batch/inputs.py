@@ -44,7 +44,7 @@ def find_models(inputs: list[str]) -> list[Model]:
     entries: dict[str, None] = {}
     for item in inputs:
         for path in _expand(item, seen_manifests=set()):
-            entries.setdefault(_display(path), None)
+            entries.setdefault(display_path(path), None)
     if not entries:
         raise InputError("no models found", " ".join(inputs) or "INPUTS")
     ids = _short_names({e: Path(os.path.abspath(_stem(e))).parts for e in entries})
@@ -150,7 +150,7 @@ def _peek_yaml(path: Path):
 
 def referenced_files(entry: str) -> list[str]:
     """The files an assembly file names (meshes, drawings, a scene) that exist, in the
-    display form of :func:`_display`; unreadable files name none (their run says why)."""
+    display form of :func:`display_path`; unreadable files name none (their run says why)."""
     path = Path(entry)
     if path.suffix.lower() in SCENE_SUFFIXES or path.suffix.lower() not in YAML_SUFFIXES:
         return []
@@ -168,11 +168,11 @@ def referenced_files(entry: str) -> list[str]:
         if isinstance(name, str) and name:
             p = path.parent / name
             if p.is_file():
-                out.append(_display(p))
+                out.append(display_path(p))
     return list(dict.fromkeys(out))
 
 
-def _display(path: Path) -> str:
+def display_path(path: Path) -> str:
     """A path as the batch names it: relative to the working directory when below it."""
     rel = os.path.relpath(os.path.abspath(path))
     return os.path.abspath(path) if rel.startswith("..") else os.path.normpath(rel)

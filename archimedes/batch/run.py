@@ -20,7 +20,7 @@ from pathlib import Path
 
 from ..errors import InputError, MissingExtraError
 from ..fileio import atomic_write
-from .inputs import find_models
+from .inputs import display_path, find_models
 from .job import REUSABLE, STAGES, execute, failure, kill_all, make_job
 
 STATUSES = ("ok", "bad_input", "no_plan", "timeout", "failed")
@@ -71,10 +71,9 @@ def _settings(targets, budget, rules, config, workcell) -> tuple[dict, dict[str,
     from ..expert.config import load_config
     from ..expert.engine import build_engine, rule_files
     from ..expert.evaluate import load_params
-    from .inputs import _display
 
     cfg = load_config(config)
-    dirs = [_display(Path(d)) for d in [*cfg["rules"], *(rules or [])]]
+    dirs = [display_path(Path(d)) for d in [*cfg["rules"], *(rules or [])]]
     overrides = {k: v for k, v in cfg.items() if k not in ("rules", "disabled_rules")}
     build_engine(load_params(overrides), dirs, cfg["disabled_rules"])      # every rule file loads
     known = registry()
@@ -83,10 +82,10 @@ def _settings(targets, budget, rules, config, workcell) -> tuple[dict, dict[str,
             raise InputError(f"unknown target '{t}' (targets: {', '.join(sorted(known))})", "--compile")
     shared = {}
     for path in rule_files(dirs)[len(rule_files()):]:      # the user's; the bundled ones are code
-        shared[_display(path)] = path.read_bytes()
+        shared[display_path(path)] = path.read_bytes()
     if workcell:
         load_workcell(workcell)
-        workcell = _display(Path(workcell))
+        workcell = display_path(Path(workcell))
         shared[workcell] = Path(workcell).read_bytes()
     settings = {"budget": budget, "targets": sorted(targets), "rules": dirs,
                 "disabled": sorted(cfg["disabled_rules"]), "overrides": json.loads(json.dumps(overrides)),
