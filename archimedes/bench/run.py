@@ -78,7 +78,7 @@ def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: boo
             results.append(dict(case, stages={}, parts=None, outcome="not run: a smaller size hit the limit",
                                 pipeline_s=None, peak_mb=None))
             continue
-        r = run_case(case, limit)
+        r = dict(run_case(case, limit), limit_s=limit)
         if r["outcome"].startswith("over"):
             hit_limit.add(key)
         results.append(r)
@@ -119,10 +119,16 @@ def _targets(results) -> list[dict]:
     wheel = _find(results, "pattern_wheel", "pipeline", 13)
     add("pattern wheel pipeline, model to every target (s)", TARGETS["wheel_pipeline_s"],
         wheel["pipeline_s"] if wheel and "compile" in wheel["stages"] else None)
+    limit = max((r.get("limit_s") or 0) for r in results) or None
     for n, key in ((200, "parts_200_s"), (1000, "parts_1000_s")):
         r = _find(results, "stack", "pipeline", n)
-        done = r and "compile" in r["stages"]
-        add(f"stack of {n} parts, pipeline (s)", TARGETS[key], r["pipeline_s"] if done else None)
+        if r and "compile" in r["stages"]:
+            add(f"stack of {n} parts, pipeline (s)", TARGETS[key], r["pipeline_s"])
+        elif r and r["outcome"].startswith("over") and limit and limit >= TARGETS[key]:
+            rows.append({"target": f"stack of {n} parts, pipeline (s)", "goal": TARGETS[key],
+                         "measured": f"> {limit:g}", "met": False})       # stopped past the goal
+        else:
+            add(f"stack of {n} parts, pipeline (s)", TARGETS[key], None)
     exps = _exponents(results)
     worst = max((v for k, v in exps.items() if "/pipeline/" in k), default=None)
     add("growth of relations and planning (exponent)", TARGETS["exponent"], worst)
