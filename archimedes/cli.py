@@ -295,19 +295,17 @@ def cmd_run(args) -> int:
     from pathlib import Path
 
     from .compiler.skeleton import registry
-    from .fileio import atomic_write
-    from .planner import plan_assembly
-    from .planner.plan import write_plan
-
     from .compiler.workcell import load_workcell
+    from .fileio import atomic_write
+    from .pipeline import plan_and_compile
 
     asm = _assembly(args.assembly)
     dirs, disabled, params = _rules_setup(args)
-    load_workcell(args.workcell)                    # a bad workcell stops the run before any output
+    cell = load_workcell(args.workcell)             # a bad workcell stops the run before any output
     out = Path(args.out)
-    plan = write_plan(plan_assembly(asm, params, dirs, disabled, args.budget), out / "plan.yaml")
     targets = sorted(registry(args.targets or ()))
-    compiled = _compile(plan, asm, args, out, targets)
+    plan, compiled, _ = plan_and_compile(asm, out, params, dirs, disabled, args.budget, targets, cell,
+                                         args.targets or ())
     summary = {"assembly": asm.name, "steps": len(plan["steps"]), "cost": plan["cost"],
                "fixtures": [f["name"] for f in plan["fixtures"]],
                "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in compiled["targets"].items()},

@@ -194,11 +194,11 @@ def run_stages(job: dict, out: Path, clock) -> dict:
 
 
 def _stages(job: dict, out: Path, clock, record: dict) -> None:
+    from ..compiler.workcell import load_workcell
     from ..errors import InputError
     from ..expert import load_params
     from ..model import load_assembly
-    from ..planner import plan_assembly
-    from ..planner.plan import write_plan
+    from ..pipeline import plan_and_compile
 
     s = job["settings"]
     with clock("setup"):
@@ -211,17 +211,10 @@ def _stages(job: dict, out: Path, clock, record: dict) -> None:
         asm.source = job["model"]["source"]
     record["parts"] = len(asm.parts)
     rules = [_key(d) for d in s["rules"]]
-    result = plan_assembly(asm, params, rules, s["disabled"], s["budget"], clock=clock)
-    plan = write_plan(result, out / "plan.yaml")
+    cell = load_workcell(_key(s["workcell"])) if s["workcell"] else None
+    plan, _, _ = plan_and_compile(asm, out, params, rules, s["disabled"], s["budget"], s["targets"], cell,
+                                  clock=clock)
     record.update(steps=len(plan["steps"]), cost=plan["cost"]["total"])
-    if s["targets"]:
-        from ..compiler.compile import compile_plan
-        from ..compiler.workcell import load_workcell
-        from ..modeler import ManifoldModeler
-
-        with clock("compile"):
-            cell = load_workcell(_key(s["workcell"]) if s["workcell"] else None)
-            compile_plan(plan, asm, ManifoldModeler(asm), cell, params, s["targets"], out)
 
 
 def _where(exc, job: dict) -> str:

@@ -72,38 +72,26 @@ def run_case(case: dict) -> None:
 
 
 def _pipeline(asm, clock, simulate: bool) -> None:
-    from ..compiler.compile import compile_plan
     from ..compiler.skeleton import registry
     from ..compiler.workcell import load_workcell
     from ..expert import load_params
-    from ..modeler import ManifoldModeler
-    from ..planner import plan_assembly
-    from ..planner.plan import write_plan
+    from ..pipeline import plan_and_compile
     from ..planner.search import PlanningError
 
-    params = load_params()
-    modeler = {}
-
-    def opener(a):
-        modeler[a.name] = ManifoldModeler(a)
-        return modeler[a.name]
-
-    try:
-        result = plan_assembly(asm, params, open_modeler=opener, clock=clock)
-    except PlanningError as exc:
-        _emit({"outcome": "no plan", "reason": exc.message[:200]})
-        return
+    params, cell = load_params(), load_workcell()
     with tempfile.TemporaryDirectory() as out:
-        with clock("compile"):                  # the plan file and every target
-            plan = write_plan(result, f"{out}/plan.yaml")
-            cell = load_workcell()
-            compile_plan(plan, asm, modeler[asm.name], cell, params, sorted(registry()), out)
+        try:
+            plan, _, modeler = plan_and_compile(asm, out, params, targets=sorted(registry()), cell=cell,
+                                                clock=clock)
+        except PlanningError as exc:
+            _emit({"outcome": "no plan", "reason": exc.message[:200]})
+            return
         if simulate:
             from ..sim.simulate import fixture_meshes, simulate as run_sim
 
             text = open(f"{out}/{asm.name}.sim", encoding="utf-8").read()
             with clock("simulate"):
-                run_sim(plan, asm, modeler[asm.name], cell, params, "sim", f"{out}/sim", None, text,
+                run_sim(plan, asm, modeler, cell, params, "sim", f"{out}/sim", None, text,
                         fixture_meshes(plan, out), frames=False)
     _emit({"outcome": "planned", "steps": len(plan["steps"]), "cost": plan["cost"]["total"]})
 

@@ -34,6 +34,15 @@ VPLUS = {
 }
 
 
+def _statement(grammar: dict, line: str):
+    """The first statement of ``grammar`` that ``line`` is, and its match (or ``None, None``)."""
+    for kind, rx in grammar.items():
+        m = rx.match(line)
+        if m:
+            return kind, m
+    return None, None
+
+
 def check_vplus(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
     errors, locs = [], {}
     in_program = False
@@ -57,11 +66,10 @@ def check_vplus(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
         if not in_program:
             errors.append(f"{no}: statement outside a program: {line}")
             continue
-        kind = next((k for k, rx in VPLUS.items() if rx.match(line)), None)
+        kind, m = _statement(VPLUS, line)
         if kind is None:
             errors.append(f"{no}: not in the V+ subset: {line}")
             continue
-        m = VPLUS[kind].match(line)
         if kind == "set":
             locs[m.group(1)] = tuple(float(m.group(i)) for i in range(2, 8))
         elif kind in ("appro", "move"):
@@ -124,11 +132,10 @@ def check_rapid(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
         if not module:
             errors.append(f"{no}: outside the module: {line}")
             continue
-        kind = next((k for k, rx in RAPID.items() if rx.match(line)), None)
+        kind, m = _statement(RAPID, line)
         if kind is None:
             errors.append(f"{no}: not in the RAPID subset: {line}")
             continue
-        m = RAPID[kind].match(line)
         if kind == "robtarget":
             if proc:
                 errors.append(f"{no}: robtarget declared inside a PROC")

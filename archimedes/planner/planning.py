@@ -43,37 +43,32 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
     ctl, rel, _ = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock)
     with stage_of(clock)("plan"):
-        return _ladder_or_split(asm, params, rule_dirs, disabled, budget, ctl, rel, split, ask, discovery,
-                                open_modeler)
-
-
-def _ladder_or_split(asm, params, rule_dirs, disabled, budget, ctl, rel, split, ask, discovery, open_modeler):
-    if any(g.kind == "interlocked" for g in rel.groups):
-        raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
-    # when the relations proved that no part-by-part sequence exists, go to the split
-    locked = any(g.kind == "subassembly" for g in rel.groups)
-    outcome = ctl.ladder() if not split and not locked else None
-    if outcome is not None and outcome.sequence is not None:
-        plan = build_plan(asm, outcome, params, item_order(asm, rel), {})
-        return {"plan": plan, "fixtures": list(outcome.fixtures)}
-    if outcome is not None:
-        reason = _reason(outcome)
-    elif locked:
-        reason = "; ".join(g.describe() for g in rel.groups)
-    else:
-        reason = "a split was given"
-    halves = None
-    if split:
-        halves = _check_split(asm, split, "--split")
-    elif ask is not None:
-        halves = _check_split(asm, ask(asm, reason), "the operator's answer")
-    elif discovery:
-        group = next((g for g in rel.groups if g.kind == "subassembly"), None)
-        if group is not None and set(group.parts) == set(asm.names):
-            halves = (list(group.split[0]), list(group.split[1]))
-    if halves is None:
-        raise PlanningError(f"no plan: {reason}; give --split A,B,... or plan --interactive", asm.source)
-    return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler)
+        if any(g.kind == "interlocked" for g in rel.groups):
+            raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
+        # when the relations proved that no part-by-part sequence exists, go to the split
+        locked = any(g.kind == "subassembly" for g in rel.groups)
+        outcome = ctl.ladder() if not split and not locked else None
+        if outcome is not None and outcome.sequence is not None:
+            plan = build_plan(asm, outcome, params, item_order(asm, rel), {})
+            return {"plan": plan, "fixtures": list(outcome.fixtures)}
+        if outcome is not None:
+            reason = _reason(outcome)
+        elif locked:
+            reason = "; ".join(g.describe() for g in rel.groups)
+        else:
+            reason = "a split was given"
+        halves = None
+        if split:
+            halves = _check_split(asm, split, "--split")
+        elif ask is not None:
+            halves = _check_split(asm, ask(asm, reason), "the operator's answer")
+        elif discovery:
+            group = next((g for g in rel.groups if g.kind == "subassembly"), None)
+            if group is not None and set(group.parts) == set(asm.names):
+                halves = (list(group.split[0]), list(group.split[1]))
+        if halves is None:
+            raise PlanningError(f"no plan: {reason}; give --split A,B,... or plan --interactive", asm.source)
+        return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler)
 
 
 def _reason(outcome) -> str:
