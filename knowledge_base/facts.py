@@ -192,10 +192,13 @@ class Fixture(Fact):
 
 
 class Placed(Fact):
-    """A part, or a made weld, went into the partial assembly at ``step``."""
+    """A part, or a made weld, went into the partial assembly at ``step``, right
+    ``after`` the step before it (``step - 1``; -1 for the first): rules join
+    consecutive steps on ``after`` instead of testing ``s2 == s1 + 1`` over every pair."""
 
     item = Field(str, mandatory=True)
     step = Field(int, mandatory=True)
+    after = Field(int, mandatory=True)
 
 
 class Operator(Fact):

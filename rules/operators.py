@@ -64,10 +64,9 @@ class Operators(RuleSet):
 
     @Rule(AS.first << Operator(last_step=MATCH.l, kind=MATCH.k1, signature=MATCH.g,
                                direction=MATCH.d, parts=MATCH.ps1, base=MATCH.b1),
+          Placed(step=MATCH.s2, after=MATCH.l),
           AS.second << Operator(first_step=MATCH.s2, last_step=MATCH.l2, kind=MATCH.k2,
                                 signature=MATCH.g, direction=MATCH.d, parts=MATCH.ps2, base=MATCH.b2),
-          Placed(step=MATCH.s2),
-          TEST(lambda l, s2: s2 == l + 1),
           TEST(lambda k1, k2: k1 in SINGLE and k2 in ("insert", "onsert") and SINGLE[k1] == k2),
           TEST(lambda g: bool(g)), salience=-10)
     def operators_group_multi(self, first, second, k2, ps1, ps2, b1, b2, l2):

@@ -201,7 +201,7 @@ class Evaluator:
             if item.startswith("weld:"):
                 welded.add(item[5:])
                 engine.declare(Welded(weld=item[5:]))
-            engine.declare(Placed(item=item, step=step))
+            engine.declare(Placed(item=item, step=step, after=step - 1))
             engine.run()           # lets operators of consecutive steps group
         ops = sorted((_plain(f) for f in engine.facts.values() if isinstance(f, Operator)),
                      key=lambda o: o["first_step"])
@@ -211,27 +211,19 @@ class Evaluator:
         return Evaluation(list(sequence), orientation, steps, ops, declared)
 
     def check_step(self, prefix: list[str], item: str, orientation: str = "+z") -> StepResult:
-        """Judge adding ``item`` after ``prefix`` (taken as feasible), reusing one engine."""
+        """Judge adding ``item`` after ``prefix`` (taken as feasible), reusing one engine.
+
+        The engine keeps the facts of the prefix it last judged, layer by layer (an item's
+        Placed and Welded facts and whatever the rules concluded from them): a search
+        that extends its prefix by one item declares one layer, and backtracking
+        retracts only the layers past the common prefix."""
         up = np.array(ORIENTATIONS[orientation])
         key = (orientation, tuple(f.name for f in self.fixtures))
-        if self._engine is None or self._engine[0] != key:
-            engine = build_engine(self.params, self.rule_dirs, self.disabled)
-            engine.reset()
-            for f in self._static_facts(orientation):
-                engine.declare(f)
-            engine.run()
-            self._engine = (key, engine, set(engine.facts.keys()))
-        _, engine, static = self._engine
-        # take back what the last check declared (and what its rules concluded)
-        for fid in [k for k in engine.facts.keys() if k not in static]:
-            engine.retract(fid)
-        engine.firings = []
-        welded = set()
-        for i, x in enumerate(prefix):
-            engine.declare(Placed(item=x, step=i))
-            if x.startswith("weld:"):
-                welded.add(x[5:])
-                engine.declare(Welded(weld=x[5:]))
+        if self._engine is None or self._engine.key != key:
+            self._engine = _PrefixEngine(key, build_engine(self.params, self.rule_dirs, self.disabled),
+                                         self._static_facts(orientation))
+        engine = self._engine.set_prefix(prefix)
+        welded = {x[5:] for x in prefix if x.startswith("weld:")}
         parts = [x for x in prefix if not x.startswith("weld:")]
         # the support surface: the base of the first part, the one resting on the table
         table = float((self.asm.parts[parts[0]].design_vertices @ up).min()) if parts else None
@@ -411,6 +403,46 @@ class Evaluator:
             blockers = tuple(o for o in occluders
                              if not all(v[0] for v in self.modeler.visibility(w.points, [central], [o])))
         return WeldVisibility(step=step, weld=weld, visible=visible, blockers=blockers)
+
+
+class _PrefixEngine:
+    """An engine holding the static facts and a prefix's facts, one layer an item."""
+
+    def __init__(self, key, engine, static_facts):
+        self.key, self.engine = key, engine
+        engine.reset()
+        for f in static_facts:
+            engine.declare(f)
+        engine.run()
+        self.items: list[str] = []
+        self.marks = [self._top()]       # marks[i]: the first fact id past layer i
+
+    def _top(self) -> int:
+        return max(self.engine.facts.keys(), default=-1) + 1
+
+    def _retract_from(self, mark: int) -> None:
+        for fid in [k for k in self.engine.facts.keys() if k >= mark]:
+            self.engine.retract(fid)
+
+    def set_prefix(self, prefix: list[str]):
+        """Bring the engine to ``prefix``'s layers, with nothing else declared, and
+        return it with its firings cleared."""
+        keep = 0
+        while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep]:
+            keep += 1
+        self._retract_from(self.marks[keep])
+        del self.items[keep:], self.marks[keep + 1:]
+        engine = self.engine
+        for step in range(keep, len(prefix)):
+            x = prefix[step]
+            engine.declare(Placed(item=x, step=step, after=step - 1))
+            if x.startswith("weld:"):
+                engine.declare(Welded(weld=x[5:]))
+            engine.run()
+            self.items.append(x)
+            self.marks.append(self._top())
+        engine.firings = []
+        return engine
 
 
 def _cone(axis: np.ndarray, half: float, n: int) -> list[np.ndarray]:
