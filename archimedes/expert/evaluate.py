@@ -29,6 +29,7 @@ from ..knowledge_base.facts import (AlignedHoles, BelowSupport, BlockedAlong, Co
                                     OnTable,
                                     WeldSeam, WeldVisibility)
 from ..modeler.geometry import basis, distance_inside
+from ..transforms import cross
 from .engine import Firing, build_engine
 
 ORIENTATIONS = {"+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0),
@@ -134,7 +135,7 @@ class Evaluator:
                 fa = [c for c in g.edges[p, a]["contacts"] if c.kind == "cylindrical"]
                 fb = [c for c in g.edges[p, b]["contacts"] if c.kind == "cylindrical"]
                 if any(abs(np.dot(x.axis, y.axis)) > 0.999 and
-                       np.linalg.norm(np.cross(np.subtract(x.point, y.point), x.axis)) < tol.fit_clearance
+                       np.linalg.norm(cross(np.subtract(x.point, y.point), x.axis)) < tol.fit_clearance
                        for x in fa for y in fb):
                     pins.append(p)
             out[w.name] = ((a, b), tuple(pins))

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..constants import tol
-from ..transforms import basis
+from ..transforms import basis, cross
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
 
@@ -54,14 +54,14 @@ def triangles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
 
 def face_normals(tris: np.ndarray) -> np.ndarray:
     """Unit outward normals of ``tris : (m, 3, 3)``, ``(m, 3)``; degenerate faces get 0."""
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    n = cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
     length = np.linalg.norm(n, axis=1, keepdims=True)
     return np.divide(n, length, out=np.zeros_like(n), where=length > 1e-15)
 
 
 def face_areas(tris: np.ndarray) -> np.ndarray:
     """Areas of ``tris : (m, 3, 3)``, ``(m,)``."""
-    return 0.5 * np.linalg.norm(np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
+    return 0.5 * np.linalg.norm(cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
 
 
 def mesh_edges(faces: np.ndarray) -> np.ndarray:
@@ -119,13 +119,13 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: 
     step = max(1, _CHUNK // max(1, len(tris)))
     for start in range(0, len(origins), step):
         o, dk = origins[start:start + step], d[start:start + step]
-        pvec = np.cross(dk[:, None, :], e2[None])                    # (k, m, 3)
+        pvec = cross(dk[:, None, :], e2[None])                    # (k, m, 3)
         det = np.einsum("mj,kmj->km", e1, pvec)
         ok = np.abs(det) > 1e-14
         inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
         tvec = o[:, None, :] - tris[None, :, 0]
         u = np.einsum("kmj,kmj->km", tvec, pvec) * inv
-        qvec = np.cross(tvec, e1[None])
+        qvec = cross(tvec, e1[None])
         v = np.einsum("kj,kmj->km", dk, qvec) * inv
         t = np.einsum("mj,kmj->km", e2, qvec) * inv
         hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
@@ -177,7 +177,7 @@ def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
         b = tris[None, :, 1] - p[:, None]
         c = tris[None, :, 2] - p[:, None]
         la, lb, lc = (np.linalg.norm(x, axis=2) for x in (a, b, c))
-        num = np.einsum("kmj,kmj->km", a, np.cross(b, c))
+        num = np.einsum("kmj,kmj->km", a, cross(b, c))
         den = (la * lb * lc + np.einsum("kmj,kmj->km", a, b) * lc
                + np.einsum("kmj,kmj->km", b, c) * la + np.einsum("kmj,kmj->km", c, a) * lb)
         out[start:start + step] = np.arctan2(num, den).sum(axis=1) / (2 * np.pi)
@@ -298,15 +298,15 @@ def _edge_edge_times(pa, ua, pb, ub, d, t_min):
         w = pb[None] - p                                   # (k, m, 3)
         v = ub[None]
         # solve s u - r v + t d = w  (Cramer's rule)
-        vxd = np.cross(v, d)                               # (1, m, 3)
+        vxd = cross(v, d)                               # (1, m, 3)
         det = -np.einsum("kmj,kmj->km", np.broadcast_to(u, w.shape), np.broadcast_to(vxd, w.shape))
         scale = np.linalg.norm(u, axis=2) * np.linalg.norm(v, axis=2)
         ok = np.abs(det) > 1e-9 * scale
         safe = np.where(ok, det, 1.0)
         s = -np.einsum("kmj,kmj->km", w, np.broadcast_to(vxd, w.shape)) / safe
-        uxd = np.cross(np.broadcast_to(u, w.shape), d)
+        uxd = cross(np.broadcast_to(u, w.shape), d)
         r = -np.einsum("kmj,kmj->km", w, uxd) / safe
-        uxv = np.cross(np.broadcast_to(u, w.shape), np.broadcast_to(v, w.shape))
+        uxv = cross(np.broadcast_to(u, w.shape), np.broadcast_to(v, w.shape))
         t = -np.einsum("kmj,kmj->km", w, uxv) / safe
         e = 1e-9
         good = ok & (s >= -e) & (s <= 1 + e) & (r >= -e) & (r <= 1 + e) & (t >= t_min)

@@ -12,6 +12,7 @@ from ..constants import tol
 from ..errors import InputError
 from ..model.assembly import Assembly
 from ..resources import knowledge
+from ..transforms import cross
 from . import geometry as g
 from .protocol import Contact, Properties, RestingPose
 
@@ -19,20 +20,53 @@ from .protocol import Contact, Properties, RestingPose
 def mass_properties(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, np.ndarray]:
     """Volume and centroid of a closed mesh (signed tetrahedra from the origin)."""
     tris = g.triangles(vertices, faces)
-    six_v = np.einsum("ij,ij->i", tris[:, 0], np.cross(tris[:, 1], tris[:, 2]))
+    six_v = np.einsum("ij,ij->i", tris[:, 0], cross(tris[:, 1], tris[:, 2]))
     volume = six_v.sum() / 6.0
     centroid = (six_v[:, None] * tris.sum(axis=1)).sum(axis=0) / (24.0 * volume)
     return float(volume), centroid
 
 
-def bounding_sphere(points: np.ndarray, iterations: int = 2000) -> tuple[np.ndarray, float]:
-    """A near-minimal enclosing sphere (Badoiu-Clarkson; radius within 0.1 % here)."""
-    p = np.unique(np.round(np.asarray(points, float), 9), axis=0)
-    c = p.mean(axis=0)
-    for i in range(1, iterations + 1):
-        far = p[np.argmax(np.einsum("ij,ij->i", p - c, p - c))]
-        c = c + (far - c) / (i + 1)
+def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """The minimal enclosing sphere (Welzl's algorithm on the convex hull's vertices; the
+    radius is then taken over every point, so that all are inside)."""
+    p = np.asarray(points, float)
+    hull = np.asarray(mf.Manifold.hull_points(p).to_mesh64().vert_properties)[:, :3] if len(p) >= 4 else p
+    pts = np.unique(np.round(hull, 9), axis=0)
+    pts = pts[np.random.default_rng(0).permutation(len(pts))]    # expected linear time, deterministic
+    c = np.asarray(_welzl(pts, len(pts), [])[0])
     return c, float(np.sqrt(np.max(np.einsum("ij,ij->i", p - c, p - c))))
+
+
+def _welzl(pts: np.ndarray, n: int, boundary: list) -> tuple[tuple, float]:
+    """Centre and squared radius of the smallest sphere around ``pts[:n]`` with the
+    ``boundary`` points on its surface: each point outside the sphere so far joins the
+    boundary for the points before it (the recursion is at most four deep)."""
+    c, r2 = _circumsphere(boundary)
+    i = 0
+    while len(boundary) < 4 and i < n:
+        d2 = np.einsum("ij,ij->i", pts[i:n] - c, pts[i:n] - c)
+        outside = np.flatnonzero(d2 > r2 * (1 + 1e-9) + 1e-12)
+        if not len(outside):
+            break
+        i += int(outside[0])
+        c, r2 = _welzl(pts, i, boundary + [pts[i]])
+        i += 1
+    return c, r2
+
+
+def _circumsphere(boundary: list[tuple]) -> tuple[tuple, float]:
+    """The smallest sphere with every point of ``boundary`` (at most 4) on its surface."""
+    if not boundary:
+        return (0.0, 0.0, 0.0), -1.0
+    a = np.asarray(boundary[0])
+    if len(boundary) == 1:
+        return tuple(a), 0.0
+    # centre a + sum_k t_k (p_k - a), equidistant from all: solve in the span of the edges
+    e = np.asarray(boundary[1:]) - a
+    gram = e @ e.T
+    t = np.linalg.lstsq(2 * gram, np.diag(gram), rcond=None)[0]
+    c = a + t @ e
+    return tuple(map(float, c)), float(np.max(np.sum((np.asarray(boundary) - c) ** 2, axis=1)))
 
 
 class ManifoldModeler:
@@ -126,28 +160,34 @@ class ManifoldModeler:
     def stable_poses(self, a: str) -> list[RestingPose]:
         v, f = self._mesh(a)
         _, com = mass_properties(v, f)
-        hull = mf.Manifold.hull_points(v)
-        hv, hf = (np.asarray(x) for x in (hull.to_mesh64().vert_properties, hull.to_mesh64().tri_verts))
-        hv = hv[:, :3]
-        normals = g.face_normals(g.triangles(hv, hf))
-        keys = np.round(normals, 6)
+        hull = mf.Manifold.hull_points(v).to_mesh64()
+        hv, hf = np.asarray(hull.vert_properties)[:, :3], np.asarray(hull.tri_verts, np.int64)
+        tris = g.triangles(hv, hf)
+        normals = g.face_normals(tris)
+        # a resting face: the coplanar hull triangles sharing a (rounded) outward normal
+        _, first, group = np.unique(np.round(normals, 6), axis=0, return_index=True, return_inverse=True)
+        group = group.ravel()
+        n = normals[first]                               # outward normal = direction into the table
+        area = np.bincount(group, g.face_areas(tris), len(first))
+        height = np.einsum("ij,ij->i", n, tris[first, 0]) - n @ com
+        # margin: the least inward distance from the centre of mass to a boundary edge
+        # of the face (an edge not shared with another triangle of the same face)
+        start, end = hf.ravel(), np.roll(hf, -1, axis=1).ravel()
+        owner = np.repeat(np.arange(len(hf)), 3)
+        key = (group[owner] * len(hv) + start) * len(hv) + end
+        twin = (group[owner] * len(hv) + end) * len(hv) + start
+        edge = ~np.isin(key, twin)
+        e = hv[end[edge]] - hv[start[edge]]
+        inward = cross(normals[owner[edge]], e)
+        inward /= np.linalg.norm(inward, axis=1, keepdims=True)
+        dist = np.einsum("ij,ij->i", com - hv[start[edge]], inward)
+        margin = np.full(len(first), np.inf)
+        np.minimum.at(margin, group[owner[edge]], dist)
         poses = []
-        for key in np.unique(keys, axis=0):
-            sel = np.all(keys == key, axis=1)
-            n = normals[sel][0]                       # outward normal = direction into the table
-            corners = hv[np.unique(hf[sel])]
-            plane = float(np.max(corners @ n))
-            height = plane - float(com @ n)
-            u, w = g.basis(n)
-            section = mf.CrossSection.hull_points(np.c_[corners @ u, corners @ w])
-            area = section.area()
-            if area < 1e-9:
-                continue
-            ring = np.asarray(section.to_polygons()[0])
-            q = np.array([com @ u, com @ w])
-            margin = g.distance_inside(q, ring)
-            tip = float(np.degrees(np.arctan2(margin, height))) if height > 0 else 90.0
-            poses.append(RestingPose(_t(n), float(area), float(height), float(margin), tip))
+        for k in np.flatnonzero(area >= 1e-9):
+            h, m = float(height[k]), float(margin[k])
+            tip = float(np.degrees(np.arctan2(m, h))) if h > 0 else 90.0
+            poses.append(RestingPose(_t(n[k]), float(area[k]), h, m, tip))
         poses.sort(key=lambda p: (-round(p.tip_angle_deg, 6), p.down))
         return poses
 
@@ -202,9 +242,11 @@ def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
             u, w = g.basis(n)
 
             def section(tris):
-                polys = [np.c_[t @ u, t @ w] for t in tris]
-                polys = [p if _area2(p) > 0 else p[::-1] for p in polys]
-                return mf.CrossSection(polys, mf.FillRule.Positive)
+                polys = tris @ np.c_[u, w]                                  # (k, 3, 2)
+                e1, e2 = polys[:, 1] - polys[:, 0], polys[:, 2] - polys[:, 0]
+                clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] <= 0
+                polys[clockwise] = polys[clockwise, ::-1]
+                return mf.CrossSection(list(polys), mf.FillRule.Positive)
 
             common = section(ta[pa]) ^ section(tb[pb])
             area = common.area()
@@ -215,10 +257,6 @@ def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
             point = cx * u + cy * w + off * tol.contact * n
             out.append(Contact(a, b, "planar", round(float(area), 6), _t(point), normal=_t(n)))
     return out
-
-
-def _area2(p: np.ndarray) -> float:
-    return float(np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]))
 
 
 def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
