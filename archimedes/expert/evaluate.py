@@ -13,7 +13,6 @@ orientation is the design-frame direction that points up in the world: ``+z``
 from __future__ import annotations
 
 import copy
-import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -101,10 +100,8 @@ class Evaluation:
 
 
 def shape_signature(part) -> str:
-    """Identical parts (the same part model, whatever its pose) share a signature: a hash
-    of the part-frame mesh."""
-    v = np.round(np.asarray(part.vertices, float), 6) + 0.0
-    return hashlib.sha1(v.tobytes() + np.asarray(part.faces, np.int64).tobytes()).hexdigest()[:12]
+    """Identical parts (the same part model, whatever its pose) share a signature."""
+    return part.signature
 
 
 class Evaluator:

@@ -45,6 +45,15 @@ class Part:
     color: tuple | None = None
 
     @cached_property
+    def signature(self) -> str:
+        """A hash of the part-frame mesh: identical parts (the same part model, whatever
+        its pose) share it."""
+        import hashlib
+
+        v = np.round(np.asarray(self.vertices, float), 6) + 0.0
+        return hashlib.sha1(v.tobytes() + np.asarray(self.faces, np.int64).tobytes()).hexdigest()[:12]
+
+    @cached_property
     def design_vertices(self) -> np.ndarray:
         """Vertices in the design frame, ``(n, 3)``."""
         return apply(self.world_from_part, self.vertices)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from functools import lru_cache
 from typing import Sequence
 
@@ -12,7 +13,7 @@ from ..constants import tol
 from ..errors import InputError
 from ..model.assembly import Assembly
 from ..resources import knowledge
-from ..transforms import cross
+from ..transforms import apply, cross
 from . import geometry as g
 from .protocol import Contact, Properties, RestingPose
 
@@ -75,6 +76,9 @@ class ManifoldModeler:
     def __init__(self, assembly: Assembly):
         self.assembly = assembly
         self._parts = assembly.parts
+        # answers of pair queries, in the first part's frame, by what they depend on
+        self._local_contacts: dict[tuple, list[Contact]] = {}
+        self._local_distance: dict[tuple, float] = {}
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -99,9 +103,21 @@ class ManifoldModeler:
 
     @lru_cache(maxsize=100_000)
     def _free_distance(self, a: str, b: str, d: tuple, snap: bool = True) -> float:
-        va, fa = self._mesh(a)
-        vb, fb = self._mesh(b)
-        return g.free_distance(va, fa, vb, fb, d, snap=snap)
+        rotation = self._part(a).world_from_part[:3, :3]
+        key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), snap)
+        if key not in self._local_distance:
+            va, fa = self._mesh(a)
+            vb, fb = self._mesh(b)
+            self._local_distance[key] = g.free_distance(va, fa, vb, fb, d, snap=snap)
+        return self._local_distance[key]
+
+    def _pair_key(self, a: str, b: str) -> tuple:
+        """What a query about a pair depends on: the two part models and b's pose in a's
+        frame. Identical parts in the same relative pose (the pins of a pattern in their
+        holes) share every answer, which is then computed once."""
+        pa, pb = self._part(a), self._part(b)
+        a_from_b = np.linalg.solve(pa.world_from_part, pb.world_from_part)
+        return pa.signature, pb.signature, _rounded(a_from_b).tobytes()
 
     def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
         d = tuple(float(x) for x in g.unit(direction))
@@ -192,6 +208,16 @@ class ManifoldModeler:
         return poses
 
     def contacts(self, a: str, b: str) -> list[Contact]:
+        key = self._pair_key(a, b)
+        world_from_a = self._part(a).world_from_part
+        if key in self._local_contacts:
+            return [_moved(c, world_from_a, a, b) for c in self._local_contacts[key]]
+        found = self._contacts(a, b)
+        a_from_world = np.linalg.inv(world_from_a)
+        self._local_contacts[key] = [_moved(c, a_from_world, a, b) for c in found]
+        return found
+
+    def _contacts(self, a: str, b: str) -> list[Contact]:
         va, fa = self._mesh(a)
         vb, fb = self._mesh(b)
         if not _boxes_near(va, vb, tol.fit_clearance + tol.contact):
@@ -210,6 +236,24 @@ def _on_fit(planar: Contact, fit: Contact) -> bool:
     rel = np.array(planar.point) - np.array(fit.point)
     radial = np.linalg.norm(rel - (rel @ axis) * axis)
     return abs(radial - fit.radius) <= tol.fit_clearance + tol.contact
+
+
+def _rounded(x: np.ndarray) -> np.ndarray:
+    """``x`` rounded to 1e-9 (mm or unit vector), with no negative zeros: a cache key."""
+    return np.round(np.asarray(x, float), 9) + 0.0
+
+
+def _moved(c: Contact, m: np.ndarray, a: str, b: str) -> Contact:
+    """Contact ``c`` between ``a`` and ``b``, carried by the rigid transform ``m``."""
+    r = m[:3, :3]
+    return replace(c, a=a, b=b, point=_t(apply(m, np.array([c.point]))[0]),
+                   normal=None if c.normal is None else _t(r @ c.normal),
+                   axis=None if c.axis is None else _t(_canonical_axis(r @ c.axis)))
+
+
+def _canonical_axis(axis: np.ndarray) -> np.ndarray:
+    """The sense of an axis that every fit reports the same way."""
+    return axis if axis @ np.array([1e-3, 1e-2, 1.0]) >= 0 else -axis
 
 
 def _t(x) -> tuple:
@@ -320,9 +364,8 @@ def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
         cover = min(_angular_cover(normals, axis), _angular_cover(nb[partner], axis))
         area = 2 * np.pi * r * (z1 - z0) * cover
         mid = c + axis * 0.5 * (z0 + z1)
-        sign = 1 if axis @ np.array([1e-3, 1e-2, 1.0]) >= 0 else -1   # canonical axis sign
         out.append(Contact(a, b, "cylindrical", round(float(area), 6), _t(mid),
-                           axis=_t(sign * axis), radius=round(float(r), 6),
+                           axis=_t(_canonical_axis(axis)), radius=round(float(r), 6),
                            clearance=round(float(clearance), 6), role=role))
     return out
 
