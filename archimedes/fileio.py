@@ -47,7 +47,8 @@ def dump_data(data: dict, path: str | Path) -> str:
     if str(path).endswith((".yaml", ".yml")):
         import yaml
 
-        return yaml.safe_dump(data, sort_keys=True, default_flow_style=None, width=100)
+        dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)     # libyaml's emitter where built
+        return yaml.dump(data, Dumper=dumper, sort_keys=True, default_flow_style=None, width=100)
     import json
 
     return json.dumps(data, indent=2, sort_keys=True) + "\n"

@@ -20,7 +20,7 @@
 import tempfile
 from pathlib import Path
 
-from IPython.display import Image, display
+from IPython.display import SVG, Image, display
 
 from archimedes.model import load_assembly
 from archimedes.modeler import ManifoldModeler
@@ -119,8 +119,8 @@ print("\n".join(vplus[:40]))
 print(f"... {len(vplus)} lines in all")
 
 # %%
-gantt = next(Path(f) for f in compiled["targets"]["pert"] if f.endswith("gantt.png"))
-display(Image(filename=str(gantt), width=640))
+gantt = next(Path(f) for f in compiled["targets"]["pert"] if f.endswith("gantt.svg"))
+display(SVG(filename=str(gantt)))
 
 # %% [markdown]
 # ## The simulated cell

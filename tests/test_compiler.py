@@ -184,7 +184,16 @@ def test_pert_outputs_agree_with_the_plan(compiled):
     assert all(rows[i]["slack"] == 0 for i in path)
     assert data["parts_needed_by_s"]["base_disk"] == 0.0
     assert (out / "pert" / "gantt.mmd").read_text().startswith("gantt")
-    assert (out / "pert" / "gantt.png").read_bytes()[:4] == b"\x89PNG"
+    import xml.etree.ElementTree as ET
+
+    ns = "{http://www.w3.org/2000/svg}"
+    gantt = ET.parse(out / "pert" / "gantt.svg").getroot()
+    bars = [e for e in gantt.iter(f"{ns}rect") if e.find(f"{ns}title") is not None]
+    assert len(bars) == len(rows)                       # one bar a step, red on the critical path
+    assert sum(e.get("fill") == "#c0392b" for e in bars) == len(path)
+    network = ET.parse(out / "pert" / "pert.svg").getroot()
+    assert len(list(network.iter(f"{ns}circle"))) == len(rows)
+    assert len([e for e in network.iter(f"{ns}line") if e.get("marker-end")]) == len(plan["parallel"])
 
 
 def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..fileio import atomic_write
 from ..planner.plan import operator_seconds, step_operator, validate
 from ..transforms import apply
-from ..viz.figures import png_bytes, pyplot
+from ..viz.charts import gantt_svg, network_svg
 from .grasp import plan_grasp
 from .pert import parts_needed_by, schedule
 from .skeleton import registry
@@ -83,7 +83,7 @@ class Compilation:
             self.station_of[name] = np.array(self.layout.stations.get(key, self.station), float)
         self.part_sub = {p: s["subassembly"] for s in plan["steps"] if s["operator"] != "join" for p in s["moving"]}
         # where the assembly stands: its lowest point (in each orientation) on the station
-        self._frames = {}
+        self._frames, self._boxes = {}, {}
         self.grasps, self.fits, self.locations, self.location_tools = {}, {}, {}, {}
         tools = self.params["tools"]
         from ..planner.plan import tool_for
@@ -238,15 +238,20 @@ class Compilation:
         """How far above its seat a part's approach starts: ``CLEAR``, or more when a part
         already placed under its footprint stands taller (a spacer onto a long rod must
         come in above the rod's top, or it sweeps the rod over)."""
-        frame = self.part_frame(p)
-        mine = apply(frame, self.asm.parts[p].design_vertices)
-        lo, hi = mine[:, :2].min(axis=0) - 1.0, mine[:, :2].max(axis=0) + 1.0
-        top = -np.inf
-        for q in self.order[: self.order.index(p)]:
-            v = apply(frame, self.asm.parts[q].design_vertices)
-            if np.all(v[:, :2].min(axis=0) <= hi) and np.all(v[:, :2].max(axis=0) >= lo):
-                top = max(top, float(v[:, 2].max()))
-        return round(max(CLEAR, top - float(mine[:, 2].min()) + 5.0), 1)
+        lo, hi = self._extents(self.part_frame(p))
+        i = self.order.index(p)
+        reach_lo, reach_hi = lo[i, :2] - 1.0, hi[i, :2] + 1.0
+        under = np.all(lo[:i, :2] <= reach_hi, axis=1) & np.all(hi[:i, :2] >= reach_lo, axis=1)
+        top = float(hi[:i, 2][under].max()) if under.any() else -np.inf
+        return round(max(CLEAR, top - float(lo[i, 2]) + 5.0), 1)
+
+    def _extents(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each part's box in the cell under ``frame`` (rows in assembly order)."""
+        key = frame.tobytes()
+        if key not in self._boxes:
+            boxes = [apply(frame, self.asm.parts[q].design_vertices) for q in self.order]
+            self._boxes[key] = (np.array([v.min(axis=0) for v in boxes]), np.array([v.max(axis=0) for v in boxes]))
+        return self._boxes[key]
 
     def _part_moves(self, target, operator, index, parts, base, loc, tool) -> list[dict]:
         out = []
@@ -350,48 +355,10 @@ def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
     for name, text in files.items():
         atomic_write(out_dir / name, text)
         out.append(str(out_dir / name))
-    atomic_write(out_dir / "gantt.png", _gantt_png(plan, rows, sched))
-    atomic_write(out_dir / "pert.png", _network_png(plan, rows, sched))
-    return out + [str(out_dir / "gantt.png"), str(out_dir / "pert.png")]
-
-
-def _gantt_png(plan, rows, sched) -> bytes:
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(10, 0.45 * len(rows) + 1.5), dpi=100)
-    for k, r in enumerate(rows):
-        ax.barh(k, r["duration_s"], left=r["earliest_start"], color="#c0392b" if r["critical"] else "#5d8aa8")
-        if r["slack"] > 0:
-            ax.barh(k, r["slack"], left=r["earliest_finish"], color="none", edgecolor="#999", hatch="//")
-    ax.set_yticks(range(len(rows)), [f"{r['step']} {r['operator']} {r['parts'][:28]}" for r in rows], fontsize=8)
-    ax.invert_yaxis()
-    ax.set_xlabel("time (s); red: critical path, hatched: slack")
-    ax.set_title(f"{plan['assembly']}: makespan {sched.makespan:g} s")
-    fig.tight_layout()
-    return png_bytes(fig)
-
-
-def _network_png(plan, rows, sched) -> bytes:
-    import networkx as nx
-
-    plt = pyplot()
-    g = nx.DiGraph()
-    g.add_nodes_from(r["step"] for r in rows)
-    g.add_edges_from(tuple(e) for e in plan["parallel"])
-    depth = {}
-    for n in nx.topological_sort(g):
-        depth[n] = 1 + max((depth[p] for p in g.predecessors(n)), default=-1)
-    pos = {}
-    for d in sorted(set(depth.values())):
-        col = sorted(n for n in g if depth[n] == d)
-        for k, n in enumerate(col):
-            pos[n] = (d, -k + (len(col) - 1) / 2)
-    fig, ax = plt.subplots(figsize=(max(6, 1.6 * (max(depth.values(), default=0) + 1)), 4), dpi=100)
-    crit = set(sched.critical_path)
-    nx.draw_networkx_edges(g, pos, ax=ax, arrows=True, edge_color=["#c0392b" if u in crit and v in crit else "#888"
-                                                                   for u, v in g.edges])
-    nx.draw_networkx_nodes(g, pos, ax=ax, node_color=["#c0392b" if n in crit else "#5d8aa8" for n in g], node_size=900)
-    labels = {r["step"]: f"{r['step']}\n{r['operator']}\n{r['duration_s']:g}s" for r in rows}
-    nx.draw_networkx_labels(g, pos, labels, ax=ax, font_size=6, font_color="white")
-    ax.set_title(f"{plan['assembly']}: PERT network (red: critical path)")
-    ax.set_axis_off()
-    return png_bytes(fig)
+    # the critical path's length: steps run in parallel where the precedence allows, and
+    # tool changes are not counted (the plan's cost counts them, for one robot)
+    span = f"critical path {sched.makespan:g} s"
+    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan['assembly']}: {span}"))
+    atomic_write(out_dir / "pert.svg", network_svg(rows, plan["parallel"], sched.critical_path,
+                                                   f"{plan['assembly']}: PERT network, {span} (red)"))
+    return out + [str(out_dir / "gantt.svg"), str(out_dir / "pert.svg")]

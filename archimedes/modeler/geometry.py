@@ -137,27 +137,30 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: 
 
 
 def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray) -> np.ndarray:
-    """Whether each ray from ``origins : (k, 3)`` along ``direction`` crosses the interior
-    of the closed mesh ``tris`` (grazing its faces, edges or vertices does not count).
+    """Whether each ray from ``origins : (k, 3)`` along ``direction`` (one ``(3,)`` for
+    all, or ``(k, 3)``) crosses the interior of the closed mesh ``tris`` (grazing its
+    faces, edges or vertices does not count).
 
     The ray meets the solid in intervals between consecutive hits; it passes through
     the interior when the middle of such an interval lies inside. ``(k,)`` bool.
     """
     origins = np.asarray(origins, float)
-    d = np.asarray(direction, float)
+    d = np.broadcast_to(np.asarray(direction, float), origins.shape)
     out = np.zeros(len(origins), bool)
     ray, _, t = ray_hits(origins, d, tris)
     keep = t > 0
-    ray, t = ray[keep], t[keep]
-    mids, owners = [], []
-    for r in np.unique(ray):
-        ts = np.unique(np.round(t[ray == r], 9))
-        if len(ts) >= 2:
-            mids.append(origins[r] + 0.5 * (ts[:-1] + ts[1:])[:, None] * d)
-            owners.append(np.full(len(ts) - 1, r))
-    if mids:
-        inside = winding_numbers(np.concatenate(mids), tris) > 0.9
-        out[np.concatenate(owners)[inside]] = True
+    ray, t = ray[keep], np.round(t[keep], 9)
+    # each ray's distinct hits in order; the middle of each gap between neighbours
+    order = np.lexsort((t, ray))
+    ray, t = ray[order], t[order]
+    distinct = np.ones(len(t), bool)
+    distinct[1:] = (ray[1:] != ray[:-1]) | (t[1:] != t[:-1])
+    ray, t = ray[distinct], t[distinct]
+    gap = np.flatnonzero(ray[1:] == ray[:-1])
+    if len(gap):
+        owner = ray[gap]
+        mids = origins[owner] + (0.5 * (t[gap] + t[gap + 1]))[:, None] * d[owner]
+        out[owner[winding_numbers(mids, tris) > 0.9]] = True
     return out
 
 

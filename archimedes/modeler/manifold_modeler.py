@@ -132,13 +132,21 @@ class ManifoldModeler:
     def visibility(self, points, directions, occluders) -> list[list[bool]]:
         pts = np.asarray(points, float).reshape(-1, 3)
         dirs = np.array([g.unit(d) for d in directions]).reshape(-1, 3)
-        solids = [g.triangles(*self._mesh(o)) for o in occluders]
         out = np.ones((len(pts), len(dirs)), bool)
-        start = 2 * tol.contact  # leave the surface the point lies on
-        for j, d in enumerate(dirs):
-            for tris in solids:
-                out[:, j] &= ~g.ray_passes_through(pts + start * d, d, tris)
+        for o in occluders:
+            out &= self._unblocked(pts.tobytes(), dirs.tobytes(), o)
         return out.tolist()
+
+    @lru_cache(maxsize=100_000)
+    def _unblocked(self, points: bytes, directions: bytes, occluder: str) -> np.ndarray:
+        """``[i, j]``: the ray from point i along direction j misses the occluder (each
+        occluder is asked once per weld, however many partial assemblies it is in)."""
+        pts = np.frombuffer(points).reshape(-1, 3)
+        dirs = np.frombuffer(directions).reshape(-1, 3)
+        origins = (pts[:, None, :] + 2 * tol.contact * dirs[None]).reshape(-1, 3)   # off its own surface
+        rays = np.broadcast_to(dirs[None], (len(pts), len(dirs), 3)).reshape(-1, 3)
+        tris = g.triangles(*self._mesh(occluder))
+        return ~g.ray_passes_through(origins, rays, tris).reshape(len(pts), len(dirs))
 
     def properties(self, a: str) -> Properties:
         return self._properties(a)
