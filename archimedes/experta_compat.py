@@ -25,6 +25,7 @@ for free because the loader imports this module first.
 
 import collections
 import collections.abc
+from contextlib import suppress
 
 if not hasattr(collections, "Mapping"):
     collections.Mapping = collections.abc.Mapping  # type: ignore[attr-defined]
@@ -54,6 +55,12 @@ from experta.matchers.rete.nodes import BusNode, OrdinaryMatchNode  # noqa: E402
 from experta.matchers.rete.token import Token  # noqa: E402
 
 
+_PATCHES: dict[type, dict] = {}
+_ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
+             for cls, names in ((BusNode, ("add", "remove")),
+                                (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")))}
+
+
 def _route_by_type() -> None:
     """The root node passes a fact only to the children that can take it."""
     def children_for(bus, fact):
@@ -77,7 +84,7 @@ def _route_by_type() -> None:
         for child in children_for(self, fact):
             child.callback(token)
 
-    BusNode.add, BusNode.remove = add, remove
+    _PATCHES[BusNode] = {"add": add, "remove": remove}
 
 
 class _JoinSide:
@@ -86,75 +93,65 @@ class _JoinSide:
 
     def __init__(self):
         self.buckets: dict = {(): []}
-        self.keys: tuple | None = None
+        self.keys: tuple = ()
         self.names: frozenset | None = None      # the variables its tokens bind
 
-    def key_of(self, context: dict):
-        return tuple(context[k] for k in self.keys) if self.keys else ()
+    def key_of(self, context: dict) -> tuple:
+        return tuple(context[k] for k in self.keys)
 
-    def add(self, info, context):
-        self.buckets.setdefault(self.key_of(context), []).append(info)
-
-    def remove(self, info, context):
-        bucket = self.buckets.get(self.key_of(context), [])
-        if info in bucket:
-            bucket.remove(info)
-
-    def candidates(self, context):
-        return self.buckets.get(self.key_of(context), ())
-
-    def rebucket(self, keys: tuple | None):
+    def rebucket(self, keys: tuple) -> None:
         infos = [i for b in self.buckets.values() for i in b]
-        self.keys, self.buckets = keys, {(): []} if not keys else {}
+        self.keys, self.buckets = keys, {}
         for info in infos:
-            self.add(info, dict(info.context))
+            self.buckets.setdefault(self.key_of(dict(info.context)), []).append(info)
+        self.buckets.setdefault((), [])
 
 
 def _hashed_joins() -> None:
     """Joins look up the matching side's bucket instead of scanning all of it."""
-    def names(context) -> frozenset:
-        return frozenset(k for k in context if isinstance(k, str))
-
     def reset(self):
         self.left_memory, self.right_memory = _JoinSide(), _JoinSide()
         self._shared = None                     # None: not known yet; False: cannot bucket
 
-    def settle(self, mine: _JoinSide, context: dict):
-        """Learn the shared variables from the first tokens of both sides; give up
-        bucketing (scan, as experta does) if a token binds a different set."""
-        here = names(context)
+    def scan(self):
+        """Give up bucketing for this node: one bucket a side, as experta keeps them."""
+        self._shared = False
+        self.left_memory.rebucket(())
+        self.right_memory.rebucket(())
+
+    def settle(self, mine: _JoinSide, context: dict) -> None:
+        """Learn the shared variables from the first token of each side; scan instead
+        if a token binds another set of variables, or a value cannot be hashed."""
+        here = frozenset(k for k in context if isinstance(k, str))
         if mine.names is None:
             mine.names = here
         elif here != mine.names and self._shared is not False:
-            self._shared = False
-            self.left_memory.rebucket(None)
-            self.right_memory.rebucket(None)
-        if self._shared is None and self.left_memory.names is not None and self.right_memory.names is not None:
-            shared = tuple(sorted(self.left_memory.names & self.right_memory.names))
+            scan(self)
+        left, right = self.left_memory, self.right_memory
+        if self._shared is None and left.names is not None and right.names is not None:
+            shared = tuple(sorted(left.names & right.names))
             try:
-                for side in (self.left_memory, self.right_memory):
-                    side.rebucket(shared)
+                left.rebucket(shared)
+                right.rebucket(shared)
                 self._shared = shared
-            except TypeError:                    # an unhashable value: scan instead
-                self._shared = False
-                self.left_memory.rebucket(None)
-                self.right_memory.rebucket(None)
+            except TypeError:
+                scan(self)
 
     def activation(self, token, mine: _JoinSide, other: _JoinSide, is_left: bool):
         settle(self, mine, token.context)
-        info = token.to_info()
         try:
-            if token.is_valid():
-                mine.add(info, token.context)
-            else:
-                mine.remove(info, token.context)
-            found = list(other.candidates(token.context))
+            key = mine.key_of(token.context)
+            hash(key)
         except TypeError:
-            self._shared = False
-            self.left_memory.rebucket(None)
-            self.right_memory.rebucket(None)
-            return activation(self, token, mine, other, is_left)
-        for other_data, other_context in found:
+            scan(self)
+            key = ()
+        info = token.to_info()
+        if token.is_valid():
+            mine.buckets.setdefault(key, []).append(info)
+        else:
+            with suppress(ValueError):
+                mine.buckets.get(key, []).remove(info)
+        for other_data, other_context in list(other.buckets.get(key, ())):
             other_context = dict(other_context)
             left, right = (token.context, other_context) if is_left else (other_context, token.context)
             if not self.matcher(left, right):
@@ -167,15 +164,23 @@ def _hashed_joins() -> None:
             for child in self.children:
                 child.callback(newtoken)
 
-    OrdinaryMatchNode._reset = reset
-    OrdinaryMatchNode._activate_left = lambda self, token: activation(
-        self, token, self.left_memory, self.right_memory, True)
-    OrdinaryMatchNode._activate_right = lambda self, token: activation(
-        self, token, self.right_memory, self.left_memory, False)
+    _PATCHES[OrdinaryMatchNode] = {
+        "_reset": reset,
+        "_activate_left": lambda self, token: activation(self, token, self.left_memory, self.right_memory, True),
+        "_activate_right": lambda self, token: activation(self, token, self.right_memory, self.left_memory, False)}
+
+
+def use_fast_matcher(on: bool = True) -> None:
+    """Patch experta's Rete nodes (the default), or restore experta's own methods (the
+    tests compare the two). Engines built afterwards use the choice."""
+    for cls, methods in _PATCHES.items():
+        for name, fn in methods.items():
+            setattr(cls, name, fn if on else _ORIGINAL[cls][name])
 
 
 _route_by_type()
 _hashed_joins()
+use_fast_matcher()
 
 __all__ = [
     "experta", "AS", "EXISTS", "FORALL", "L", "MATCH", "NOT", "OR", "AND", "P", "TEST", "W",

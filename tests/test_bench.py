@@ -14,10 +14,20 @@ def test_the_growth_exponent_is_the_log_log_slope():
     assert growth_exponent([(10, 1.0)]) is None
 
 
-@pytest.mark.parametrize("family,n", [("stack", 13), ("stack", 50), ("multi", 12), ("multi", 48)])
+@pytest.mark.parametrize("family,n", [("stack", 13), ("stack", 50), ("stack", 250), ("multi", 12), ("multi", 48)])
 def test_families_have_the_size_asked(family, n):
     asm = assembly_from_spec(FAMILIES[family](n), f"{family}_{n}")
     assert abs(len(asm.parts) - n) <= 1
+
+
+def test_a_big_stack_stands_in_towers_the_robot_reaches():
+    from archimedes.model.generate import TOWER
+
+    asm = assembly_from_spec(FAMILIES["stack"](1000), "towers")
+    assert len(asm.parts) == 1000
+    towers = {n.split("_")[0] for n in asm.names if n != "plate"}
+    assert len(towers) == 7
+    assert max(p.bounds[1][2] for p in asm.parts.values()) <= TOWER + 1.0     # mm: no higher than one tower
 
 
 def test_a_small_bench_reports_stages_memory_and_targets(tmp_path):

@@ -212,6 +212,28 @@ def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):
     assert (out / "layout.png").read_bytes()[:4] == b"\x89PNG"
 
 
+def test_a_full_tray_presents_identical_parts_from_feeders():
+    from archimedes.compiler.workspace import TrayFull, plan_layout
+
+    tray = {"corner": [0.0, 0.0, 0.0], "size": [100.0, 60.0], "spacing": 2.0}
+    order = [f"pin_{i}" if i % 3 else f"disk_{i}" for i in range(60)] + ["cover"]
+    radius = {p: 3.0 if p.startswith("pin") else 6.0 for p in order} | {"cover": 9.0}
+    up = {p: (0.0, 0.0, 1.0) for p in order}
+    sig = {p: p.split("_")[0] for p in order}
+    layout = plan_layout(order, radius, up, tray, (50.0, -100.0, 0.0), None, sig)
+    assert list(layout.slots) == order
+    feeders = {s.feeder for s in layout.slots.values()}
+    assert feeders == {"feeder_1", "feeder_2", None}         # pins, disks, and the cover's own slot
+    pins = [s for p, s in layout.slots.items() if p.startswith("pin")]
+    assert {s.center for s in pins} == {pins[0].center} and layout.slots["cover"].feeder is None
+    assert layout.to_data()["slots"][1]["feeder"] == layout.slots[order[1]].feeder
+    roomy = plan_layout(order[:6], radius, up, tray, (50.0, -100.0, 0.0), None, sig)
+    assert not any(s.feeder for s in roomy.slots.values())   # feeders only when the tray is full
+    with pytest.raises(TrayFull, match="too small"):
+        plan_layout([f"p{i}" for i in range(60)], {f"p{i}": 6.0 for i in range(60)}, {f"p{i}": (0, 0, 1.0)
+                    for i in range(60)}, tray, (50.0, -100.0, 0.0), None, {f"p{i}": str(i) for i in range(60)})
+
+
 def test_grasps_need_no_regrasp_and_use_the_planned_tools(compiled):
     _, _, _, result = compiled
     grasps = result["compilation"].grasps
@@ -283,3 +305,29 @@ def test_a_second_subassembly_is_built_where_the_first_freed_the_tray(tmp_path):
     assert locs["pick.sub_pin_b"][:3] == locs["place.pin_b"][:3]   # the join picks it there
     text = (tmp_path / "two_handed.v2").read_text()
     assert "turn the partial assembly" in text and "join channel_b, pin_b onto channel_a, pin_a" in text
+
+
+def _cell_with_tray(size):
+    from dataclasses import replace
+
+    cell = load_workcell()
+    return replace(cell, data=dict(cell.data, tray=dict(cell.data["tray"], size=list(size))))
+
+
+def test_a_tray_too_small_is_named_and_a_feeder_layout_is_not_simulated(compiled, tmp_path):
+    from archimedes.errors import InputError
+    from archimedes.sim.simulate import simulate
+
+    asm, plan, _, _ = compiled
+    params = load_params()
+    with pytest.raises(InputError, match=r"workcell 'adept_two_cell'.*tray \(20 x 20 mm\) is too small"):
+        compile_plan(plan, asm, ManifoldModeler(asm), _cell_with_tray((20, 20)), params, ["vplus"], tmp_path)
+    assert not list(tmp_path.iterdir())
+    # 100 x 60 mm holds the pattern wheel only with feeders for its pins and its cogs
+    snug = _cell_with_tray((100, 60))
+    result = compile_plan(plan, asm, ManifoldModeler(asm), snug, params, ["vplus"], tmp_path)
+    slots = result["compilation"].layout.slots
+    assert slots["pin_1"].feeder and slots["pin_1"].center == slots["pin_4"].center
+    assert slots["cog_1"].feeder != slots["pin_1"].feeder and slots["wheel"].feeder is None
+    with pytest.raises(InputError, match="2 feeders, which the simulation does not model"):
+        simulate(plan, asm, ManifoldModeler(asm), snug, params, frames=False)

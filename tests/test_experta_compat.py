@@ -35,3 +35,89 @@ def test_plain_import_works_after_the_compat_module():
     import experta
 
     assert hasattr(experta, "KnowledgeEngine")
+
+
+# --- the fast matcher matches exactly what experta's own does ------------------------------
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+from archimedes.experta_compat import AS, NOT, W, use_fast_matcher  # noqa: E402
+
+
+class Item(Fact):
+    pass
+
+
+class Link(Fact):
+    pass
+
+
+class Flag(Fact):
+    pass
+
+
+class Joins(KnowledgeEngine):
+    """Joins on one and two shared variables, a fact capture, a negation, a negated
+    binding and a TEST: the shapes the bundled rules use."""
+
+    @Rule(Item(k=MATCH.k, v=MATCH.v), Link(a=MATCH.k, b=MATCH.b), Item(k=MATCH.b, v=MATCH.v))
+    def same_value_across(self, k, b, v):
+        pass
+
+    @Rule(AS.f << Item(k=MATCH.k), NOT(Flag(k=MATCH.k)))
+    def unflagged(self, f, k):
+        pass
+
+    @Rule(Flag(k=MATCH.k, w=MATCH.w), Item(k=MATCH.k, v=~MATCH.w))
+    def flag_differs(self, k, w):
+        pass
+
+    @Rule(Link(a=MATCH.a, b=MATCH.b), Link(a=MATCH.b, b=MATCH.c), TEST(lambda a, c: a != c))
+    def two_hops(self, a, b, c):
+        pass
+
+    @Rule(Item(k=MATCH.k, v=W()), Flag(w=MATCH.k))
+    def flag_names_an_item(self, k):
+        pass
+
+
+def _activations(ops, fast: bool) -> list:
+    use_fast_matcher(fast)
+    try:
+        engine = Joins()
+        engine.reset()
+        out = []
+        for op, kind, x, y in ops:
+            if op == "retract":
+                ids = sorted(engine.facts.keys())[1:]
+                if ids:
+                    engine.retract(ids[x % len(ids)])
+            else:
+                fact = {"item": lambda: Item(k=x, v=y), "link": lambda: Link(a=x, b=y),
+                        "flag": lambda: Flag(k=x, w=y)}[kind]()
+                engine.declare(fact)
+            added, removed = engine.get_activations()
+            engine.strategy.update_agenda(engine.agenda, added, removed)
+            out.append(sorted((a.rule._wrapped.__name__, tuple(sorted(f["__factid__"] for f in a.facts)))
+                              for a in engine.agenda.activations))
+        return out
+    finally:
+        use_fast_matcher(True)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["declare", "declare", "retract"]),
+                          st.sampled_from(["item", "link", "flag"]),
+                          st.integers(0, 4), st.integers(0, 4)), max_size=30))
+def test_the_fast_matcher_agrees_with_experta(ops):
+    assert _activations(ops, fast=True) == _activations(ops, fast=False)
+
+
+def test_the_fast_matcher_is_what_engines_use():
+    from experta.matchers.rete.nodes import OrdinaryMatchNode
+
+    from archimedes import experta_compat
+
+    assert OrdinaryMatchNode._activate_left is experta_compat._PATCHES[OrdinaryMatchNode]["_activate_left"]
+    ops = [("declare", "item", 1, 2), ("declare", "link", 1, 3), ("declare", "item", 3, 2)]
+    assert ("same_value_across", (1, 2, 3)) in _activations(ops, fast=True)[-1]

@@ -24,7 +24,7 @@ from .pert import parts_needed_by, schedule
 from .skeleton import registry
 from .vision import features_of, precompute
 from .workcell import Workcell
-from .workspace import layout_png, plan_layout
+from .workspace import TrayFull, layout_png, plan_layout
 
 CLEAR = 30.0          # mm above a pick or place for approach and depart
 SEARCH_FROM = 3.0     # mm above a seat where a guarded move starts searching at low speed
@@ -72,8 +72,11 @@ class Compilation:
         from ..expert.evaluate import shape_signature
 
         groups = [c["parts"] for c in plan["subassemblies"]["children"]] if "split" in plan.get("search", {}) else None
-        self.layout = plan_layout(self.order, radius, up_of, cell.data["tray"], self.station, groups,
-                                  {p: shape_signature(asm.parts[p]) for p in asm.names})
+        try:
+            self.layout = plan_layout(self.order, radius, up_of, cell.data["tray"], self.station, groups,
+                                      {p: shape_signature(asm.parts[p]) for p in asm.names})
+        except TrayFull as exc:
+            raise InputError(str(exc), f"workcell '{cell.name}'") from None
         # each subassembly is built at its own station: the first at the main one, later
         # ones where the workspace manager reclaimed room
         self.station_of: dict[str, np.ndarray] = {}

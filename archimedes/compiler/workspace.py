@@ -7,11 +7,16 @@ fragmentation); identical parts used together share a row. When every part of a
 subassembly has been used, its slots are freed, and a later subassembly is built in the
 largest freed area that holds its bounding sphere. Every part's orientation (its
 presentation up axis and yaw) is kept.
+
+When the tray cannot hold one slot a part (a stack of hundreds of pins), identical
+parts are presented by a feeder instead: one slot a part model, where the feeder puts
+the next part as the robot takes the last. The simulation needs a slot a part, and says
+so when given a layout with feeders.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -23,10 +28,14 @@ class Slot:
     radius: float
     up: tuple[float, float, float]           # design-frame axis presented upwards
     yaw_deg: float = 0.0
+    feeder: str | None = None                # the feeder presenting it, if it shares one
 
     def to_data(self) -> dict:
-        return {"part": self.part, "center": [round(c, 4) for c in self.center],
-                "radius": round(self.radius, 4), "up": list(self.up), "yaw_deg": round(self.yaw_deg, 4)}
+        out = {"part": self.part, "center": [round(c, 4) for c in self.center],
+               "radius": round(self.radius, 4), "up": list(self.up), "yaw_deg": round(self.yaw_deg, 4)}
+        if self.feeder:
+            out["feeder"] = self.feeder
+        return out
 
 
 @dataclass
@@ -41,14 +50,43 @@ class Layout:
                 "reclaimed": self.freed}
 
 
+class TrayFull(ValueError):
+    """The tray cannot hold the parts, even with feeders for identical ones."""
+
+
 def plan_layout(order_of_use: list[str], radius: dict[str, float], up: dict[str, tuple],
                 tray: dict, station, groups: list[list[str]] | None = None,
                 signature: dict[str, str] | None = None) -> Layout:
     """Tray slots for the parts, in their order of use (see the module docstring).
 
     ``groups`` lists the parts of each subassembly built in turn; the second and later
-    are built at a station reclaimed from the slots the earlier ones freed.
+    are built at a station reclaimed from the slots the earlier ones freed. Raises
+    :class:`TrayFull` when even feeders leave too little room.
     """
+    sig = signature or {}
+    try:
+        slots = _fill(order_of_use, radius, up, tray, station, sig, {})
+    except TrayFull:
+        # a feeder for each part model used more than once (in the same presentation)
+        kind = {p: (sig[p], tuple(up[p])) for p in order_of_use if p in sig}
+        uses: dict[tuple, int] = {}
+        for k in kind.values():
+            uses[k] = uses.get(k, 0) + 1
+        names: dict[tuple, str] = {}
+        for p, k in kind.items():
+            names.setdefault(k, f"feeder_{len(names) + 1}")
+        feeder = {p: names[k] for p, k in kind.items() if uses[k] > 1}
+        slots = _fill(order_of_use, radius, up, tray, station, sig, feeder)
+    layout = Layout(slots, {"main": tuple(float(c) for c in station)})
+    for i, group in enumerate((groups or [])[1:], start=1):
+        done = [p for g in groups[:i] for p in g if p in slots]
+        layout.stations[f"sub_{i}"] = _reclaim(layout, done, group, radius)
+    return layout
+
+
+def _fill(order_of_use, radius, up, tray, station, sig: dict[str, str], feeder: dict[str, str]) -> dict[str, Slot]:
+    """Slots in rows from the tray edge nearest the station, in order of use; the parts
+    of a feeder (``feeder[part]``) share its first part's slot."""
     corner = np.array(tray["corner"], float)
     size = np.array(tray["size"], float)
     gap = float(tray.get("spacing", 5.0))
@@ -56,13 +94,14 @@ def plan_layout(order_of_use: list[str], radius: dict[str, float], up: dict[str,
     # fill along the tray edge nearest the station first
     near_x = corner[0] if abs(station[0] - corner[0]) <= abs(station[0] - corner[0] - size[0]) else corner[0] + size[0]
     step_x = 1.0 if near_x == corner[0] else -1.0
+    first: dict[str, str] = {}                   # feeder -> the part whose slot it is
+    laid = [p for p in order_of_use if p not in feeder or first.setdefault(feeder[p], p) == p]
     slots: dict[str, Slot] = {}
     row_x, row_width, y = near_x, 0.0, corner[1]
     top = corner[1] + size[1]
-    sig = signature or {}
     # runs of identical parts used one after the other
     runs: list[list[str]] = []
-    for p in order_of_use:
+    for p in laid:
         if runs and sig.get(p) is not None and sig.get(p) == sig.get(runs[-1][-1]):
             runs[-1].append(p)
         else:
@@ -78,17 +117,15 @@ def plan_layout(order_of_use: list[str], radius: dict[str, float], up: dict[str,
                 row_x += step_x * row_width
                 row_width, y = 0.0, corner[1]
             if abs(row_x + step_x * 2 * r - near_x) > size[0] + 1e-9:
-                raise ValueError(f"the tray ({size[0]:g} x {size[1]:g} mm) is too small for the parts; "
-                                 f"'{p}' does not fit")
+                raise TrayFull(f"the tray ({size[0]:g} x {size[1]:g} mm) is too small for the parts "
+                               f"({len(laid)} slots{', with feeders' if feeder else ''}); '{p}' does not fit")
             cx = row_x + step_x * r
-            slots[p] = Slot(p, (float(cx), float(y + r), float(corner[2])), float(radius[p]), tuple(up[p]))
+            slots[p] = Slot(p, (float(cx), float(y + r), float(corner[2])), float(radius[p]), tuple(up[p]),
+                            feeder=feeder.get(p))
             y += 2 * r
             row_width = max(row_width, 2 * r)
-    layout = Layout(slots, {"main": tuple(float(c) for c in station)})
-    for i, group in enumerate((groups or [])[1:], start=1):
-        done = [p for g in groups[:i] for p in g if p in slots]
-        layout.stations[f"sub_{i}"] = _reclaim(layout, done, group, radius)
-    return layout
+    return {p: slots[p] if p in slots else replace(slots[first[feeder[p]]], part=p)
+            for p in order_of_use}
 
 
 def _reclaim(layout: Layout, freed_parts: list[str], group: list[str], radius: dict[str, float]):

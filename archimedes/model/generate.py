@@ -41,6 +41,36 @@ def pin_stack(n: int) -> Assembly:
     return assembly_from_spec(pin_stack_spec(n), f"pin_stack_{n}")
 
 
+TOWER = 100          # disks in one tower of :func:`pin_towers_spec` (100 mm high)
+
+
+def pin_towers_spec(parts: int) -> dict:
+    """About ``parts`` parts as pin stacks: one stack (:func:`pin_stack_spec`) up to
+    ``TOWER`` disks (199 parts), else towers of at most ``TOWER`` disks standing on a
+    base plate in a grid, 40 mm apart. One stack of hundreds of disks would rise past
+    the robot's reach; towers keep every size buildable in the bundled workcell."""
+    if parts <= 2 * TOWER - 1:
+        return pin_stack_spec(max(2, (parts + 1) // 2))
+    # a tower of k disks has 2k - 1 parts: parts = 1 + 2 * disks - towers
+    towers = math.ceil((parts - 1) / (2 * TOWER - 1))
+    towers += (parts - 1 + towers) % 2
+    disks = (parts - 1 + towers) // 2
+    cols = math.ceil(math.sqrt(towers))
+    rows = math.ceil(towers / cols)
+    plate_t, pitch = 3.0, 40.0
+    out = [{"name": "plate", "category": "plate", "shape": {"box": [cols * pitch, rows * pitch, plate_t]},
+            "pose": {"translate": [0, 0, -plate_t]}}]
+    for k in range(towers):
+        n = disks // towers + (1 if k < disks % towers else 0)
+        dx = (k % cols - (cols - 1) / 2) * pitch
+        dy = (k // cols - (rows - 1) / 2) * pitch
+        for part in pin_stack_spec(n)["parts"]:
+            x, y, z = part["pose"]["translate"]
+            out.append(dict(part, name=f"t{k + 1}_{part['name']}",
+                            pose={"translate": [round(x + dx, 9), round(y + dy, 9), z]}))
+    return {"assembly": f"pin_towers_{len(out)}", "units": "mm", "parts": out}
+
+
 def side_pinned_spec(n: int) -> dict:
     """About ``n`` parts in a multi-direction family: a row of blocks, each pinned from
     the top and from both sides (+x and -x), so the precedence uses three directions.
@@ -67,6 +97,6 @@ def side_pinned_spec(n: int) -> dict:
 
 
 FAMILIES = {
-    "stack": lambda n: pin_stack_spec(max(2, (n + 1) // 2)),     # 2k - 1 parts, like the pattern wheel
+    "stack": pin_towers_spec,          # disks pinned in pairs, like the pattern wheel
     "multi": side_pinned_spec,
 }

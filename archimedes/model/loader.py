@@ -331,16 +331,18 @@ def _validate(asm: Assembly, check_interference: bool) -> None:
 
 
 def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int, int]]:
-    """Index pairs whose boxes ``(n, 2, 3)`` overlap (sort and sweep on x), ascending."""
+    """Index pairs whose boxes ``(n, 2, 3)``, each grown by ``margin`` on every side,
+    overlap (sort and sweep on x), ascending."""
+    boxes = np.asarray(boxes, float)
     order = np.argsort(boxes[:, 0, 0], kind="stable")
-    out, active = [], []
-    for i in order:
-        lo = boxes[i, 0] - margin
-        active = [j for j in active if boxes[j, 1, 0] + margin >= lo[0]]
-        for j in active:
-            if np.all(boxes[j, 0] - margin <= boxes[i, 1]) and np.all(lo <= boxes[j, 1] + margin):
-                out.append((min(i, j), max(i, j)))
-        active.append(i)
+    lo, hi = boxes[order, 0] - margin, boxes[order, 1] + margin
+    # the boxes starting (in x) before box k ends: a run right after k in this order
+    ends = np.searchsorted(lo[:, 0], hi[:, 0], side="right")
+    out = []
+    for k in range(len(order)):
+        j = np.arange(k + 1, ends[k])
+        j = j[np.all(lo[j] <= hi[k], axis=1) & np.all(lo[k] <= hi[j], axis=1)]
+        out += [(min(a, b), max(a, b)) for a, b in zip([int(order[k])] * len(j), order[j].tolist())]
     return sorted(out)
 
 
@@ -348,10 +350,15 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float]]:
     """Pairs of parts whose common volume exceeds ``tol.interference``, with the volume."""
     names = asm.names
     boxes = np.array([asm.parts[n].bounds for n in names])
-    found = []
+    found, seen = [], {}
     for i, j in overlapping_pairs(boxes):
         a, b = asm.parts[names[i]], asm.parts[names[j]]
-        vol = (a.solid ^ b.solid).volume()
+        # identical parts in the same relative pose have the same common volume
+        key = (a.signature, b.signature,
+               (np.round(np.linalg.solve(a.world_from_part, b.world_from_part), 9) + 0.0).tobytes())
+        if key not in seen:
+            seen[key] = (a.solid ^ b.solid).volume()
+        vol = seen[key]
         if vol > tol.interference:
             found.append((a.name, b.name, float(vol)))
     return found

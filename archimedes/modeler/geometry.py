@@ -1,4 +1,4 @@
-"""Pure geometric predicates over triangle meshes, in numpy.
+"""Pure geometric predicates over triangle meshes, in numpy (and manifold3d's booleans).
 
 Every function takes plain arrays and returns plain values; none keeps state. Meshes are
 given as ``vertices : (n, 3) float`` and ``faces : (m, 3) int`` with outward-facing,
@@ -8,13 +8,16 @@ The central query is :func:`free_distance`: how far solid A can translate along 
 before its interior meets the interior of solid B. It is exact for the polyhedra given:
 the first contact of two translating polyhedra is a vertex of one meeting a face of the
 other, or an edge meeting an edge, so those events are enumerated in closed form, and
-each candidate is confirmed by a strict penetration test just past it. Touching and
+each candidate is confirmed by a penetration test just past it: manifold3d's boolean
+decides the clear cases (no common volume, or a plainly positive one) and a strict
+numpy test the slivers in between. Touching and
 sliding contact (a face grazed by the motion) is not a collision; see
 :mod:`archimedes.constants` for the tolerance model.
 """
 
 from __future__ import annotations
 
+import manifold3d as mf
 import numpy as np
 
 from ..constants import tol
@@ -397,11 +400,12 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     # Penetration can only start at a candidate time, and its status is constant between
     # consecutive candidates: probe just past each one, in order.
     solid_a, solid_b = _Solid(va_in, fa), _Solid(vb, fb)
+    man_a, man_b = _manifold(va_in, fa), _manifold(vb, fb)
     eps = contact * 1e-3
     nxt = np.append(times[1:], np.inf)
     for t0, t1 in zip(times, nxt):
         step = min(contact, 0.5 * (t1 - t0))
-        if _penetrates(solid_a, solid_b, (t0 + step) * d, eps):
+        if _overlaps(man_a, man_b, solid_a, solid_b, (t0 + step) * d, eps):
             if not snap:
                 return float(t0)
             # The eroded A meets B up to contact/2 late: snap to the first contact event of
@@ -410,6 +414,29 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
             exact = exact[(exact >= t0 - contact) & (exact <= t0 + grid)]
             return float(max(0.0, exact.min())) if len(exact) else float(t0)
     return float("inf")
+
+
+# a common volume (mm^3) above this is a penetration without further test
+CLEAR_OVERLAP = 1e-6
+
+
+def _manifold(vertices, faces) -> mf.Manifold | None:
+    """The mesh as a manifold3d solid, or ``None`` if manifold3d does not take it."""
+    solid = mf.Manifold(mf.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
+                                  tri_verts=np.ascontiguousarray(faces, np.uint64)))
+    return solid if solid.status() == mf.Error.NoError else None
+
+
+def _overlaps(man_a, man_b, a: _Solid, b: _Solid, offset, eps: float) -> bool:
+    """Whether A moved by ``offset`` penetrates B: an exact boolean answers when the
+    common volume is empty or plainly positive, :func:`_penetrates` otherwise."""
+    if man_a is not None and man_b is not None:
+        common = man_a.translate(tuple(float(x) for x in offset)) ^ man_b
+        if common.is_empty():
+            return False
+        if common.volume() > CLEAR_OVERLAP:
+            return True
+    return _penetrates(a, b, offset, eps)
 
 
 def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:

@@ -44,6 +44,11 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
     from ..compiler.skeleton import registry
 
     comp = Compilation(plan, asm, modeler, cell_desc, params)
+    fed = sorted({s.feeder for s in comp.layout.slots.values() if s.feeder})
+    if fed:
+        raise InputError(f"the tray is too small to hold every part, so the layout presents identical parts "
+                         f"from {len(fed)} feeders, which the simulation does not model; give the workcell a "
+                         "larger tray to simulate", asm.name)
     if program not in ("sim", "vplus"):
         raise InputError(f"unknown program kind '{program}' (use sim or vplus)", "--program")
     target = registry()[program]
