@@ -439,6 +439,32 @@ def _overlaps(man_a, man_b, a: _Solid, b: _Solid, offset, eps: float) -> bool:
     return _penetrates(a, b, offset, eps)
 
 
+def collides(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, direction,
+             contact: float | None = None) -> bool:
+    """Whether solid A translating along ``direction`` (any distance) cuts into solid B.
+
+    A few translations across the range where the two can meet are tried first with
+    manifold3d's boolean: a plain common volume at one of them proves the collision
+    (a pin moved sideways in its hole). Otherwise :func:`free_distance` decides.
+    """
+    contact = tol.contact if contact is None else contact
+    d = unit(direction)
+    va, vb = np.asarray(va, float), np.asarray(vb, float)
+    along_a, along_b = va @ d, vb @ d
+    t_lo, t_hi = max(0.0, along_b.min() - along_a.max()), along_b.max() - along_a.min()
+    if t_hi > t_lo:
+        man_a, man_b = _manifold(shrink(va, fa, 0.5 * contact), fa), _manifold(vb, fb)
+        if man_a is not None and man_b is not None:
+            span = t_hi - t_lo
+            probes = sorted({t_lo + f * span for f in (0.5, 0.25, 0.75)}
+                            | {t_lo + x for x in (0.05, 0.25, 1.0, 4.0) if x < span})
+            for t in probes:
+                common = man_a.translate(tuple(float(x) for x in t * d)) ^ man_b
+                if not common.is_empty() and common.volume() > CLEAR_OVERLAP:
+                    return True
+    return bool(np.isfinite(free_distance(va, fa, vb, fb, d, contact, snap=False)))
+
+
 def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
     """Times at which a vertex of A meets a face of B it enters, a vertex of B meets a face
     of A, or an edge of A meets an edge of B, as A translates along unit ``d``.

@@ -78,7 +78,7 @@ class ManifoldModeler:
         self._parts = assembly.parts
         # answers of pair queries, in the first part's frame, by what they depend on
         self._local_contacts: dict[tuple, list[Contact]] = {}
-        self._local_distance: dict[tuple, float] = {}
+        self._local_along: dict[tuple, float | bool] = {}
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -102,14 +102,16 @@ class ManifoldModeler:
         return self._free_distance(a, b, tuple(float(x) for x in g.unit(direction)))
 
     @lru_cache(maxsize=100_000)
-    def _free_distance(self, a: str, b: str, d: tuple, snap: bool = True) -> float:
+    def _free_distance(self, a: str, b: str, d: tuple) -> float:
+        return self._along(a, b, d, g.free_distance)
+
+    def _along(self, a: str, b: str, d: tuple, query):
+        """``query(va, fa, vb, fb, d)`` for the pair, once for all congruent pairs."""
         rotation = self._part(a).world_from_part[:3, :3]
-        key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), snap)
-        if key not in self._local_distance:
-            va, fa = self._mesh(a)
-            vb, fb = self._mesh(b)
-            self._local_distance[key] = g.free_distance(va, fa, vb, fb, d, snap=snap)
-        return self._local_distance[key]
+        key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), query.__name__)
+        if key not in self._local_along:
+            self._local_along[key] = query(*self._mesh(a), *self._mesh(b), d)
+        return self._local_along[key]
 
     def _pair_key(self, a: str, b: str) -> tuple:
         """What a query about a pair depends on: the two part models and b's pose in a's
@@ -120,8 +122,11 @@ class ManifoldModeler:
         return pa.signature, pb.signature, _rounded(a_from_b).tobytes()
 
     def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
-        d = tuple(float(x) for x in g.unit(direction))
-        return bool(np.isfinite(self._free_distance(a, b, d, snap=False)))
+        return self._collides(a, b, tuple(float(x) for x in g.unit(direction)))
+
+    @lru_cache(maxsize=100_000)
+    def _collides(self, a: str, b: str, d: tuple) -> bool:
+        return self._along(a, b, d, g.collides)
 
     def support_penetration(self, a: str, plane_point, plane_normal) -> float:
         n = g.unit(plane_normal)
