@@ -117,6 +117,7 @@ class Evaluator:
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: shape_signature(p) for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
+        self._aligned_pins = {p for _, pins in self.aligned.values() for p in pins}
 
     # --- static relations -------------------------------------------------------------
     def _aligned_holes(self) -> dict[str, tuple[tuple[str, str], tuple[str, ...]]]:
@@ -185,21 +186,25 @@ class Evaluator:
         table = None
         for step, item in enumerate(sequence):
             first = len(engine.firings)
+            since = max(engine.facts.keys(), default=-1) + 1
             facts, table = self._step_facts(step, item, placed, welded, up, orientation, table)
-            for f in facts:
-                engine.declare(f)
+            engine.declare(*facts)
             engine.run()
-            result = self._collect(engine, step, item, engine.firings[first:])
+            result = self._collect(engine, step, item, engine.firings[first:], since)
+            # a step's own facts end with it, as in check_step; its conclusions stay
+            for f in facts:
+                engine.retract(f)
             steps.append(result)
             if not result.feasible:
                 if stop_at_failure:
                     break
                 continue
             placed.append(item)
+            layer = [Placed(item=item, step=step, after=step - 1)]
             if item.startswith("weld:"):
                 welded.add(item[5:])
-                engine.declare(Welded(weld=item[5:]))
-            engine.declare(Placed(item=item, step=step, after=step - 1))
+                layer.insert(0, Welded(weld=item[5:]))
+            engine.declare(*layer)
             engine.run()           # lets operators of consecutive steps group
         ops = sorted((_plain(f) for f in engine.facts.values() if isinstance(f, Operator)),
                      key=lambda o: o["first_step"])
@@ -227,10 +232,9 @@ class Evaluator:
         table = float((self.asm.parts[parts[0]].design_vertices @ up).min()) if parts else None
         step = len(prefix)
         facts, _ = self._step_facts(step, item, list(prefix), welded, up, orientation, table)
-        for f in facts:
-            engine.declare(f)
+        engine.declare(*facts)
         engine.run()
-        return self._collect(engine, step, item, list(engine.firings))
+        return self._collect(engine, step, item, list(engine.firings), since=self._engine.marks[-1])
 
     def _check(self, sequence, orientation):
         if orientation not in ORIENTATIONS:
@@ -246,9 +250,13 @@ class Evaluator:
         if len(set(sequence)) != len(sequence):
             raise InputError("the sequence names an item twice", self.asm.name)
 
-    def _collect(self, engine, step, item, firings) -> StepResult:
+    def _collect(self, engine, step, item, firings, since: int = 0) -> StepResult:
+        """The step's conclusions, among the facts declared from id ``since`` on."""
         infeasible, reorders, op = [], [], None
-        for f in engine.facts.values():
+        for fid in reversed(engine.facts):          # ids ascend: newest first, down to since
+            if fid < since:
+                break
+            f = engine.facts[fid]
             if isinstance(f, Infeasible) and f["step"] == step:
                 infeasible.append(_plain(f))
             elif isinstance(f, Reorder) and f["step"] == step:
@@ -262,7 +270,7 @@ class Evaluator:
     def _step_facts(self, step, item, placed, welded, up, orientation, table):
         """The facts of adding ``item`` to ``placed``, and the support surface's level."""
         placed_parts = [p for p in placed if not p.startswith("weld:")]
-        loose = tuple(p for p in placed_parts if self._loose(p, placed_parts, welded))
+        loose = tuple(p for p in placed_parts if p in self._aligned_pins and self._loose(p, welded))
         kind = "weld" if item.startswith("weld:") else "part"
         facts = [State(step=step, placed=tuple(placed), new=item, kind=kind,
                        orientation=ORIENTATION_NAMES.get(orientation, orientation), loose=loose)]
@@ -329,9 +337,9 @@ class Evaluator:
         if self._cradled(p):
             return True
         g = self.rel.contacts
-        for q in state - {p}:
-            if g.has_edge(p, q) and any(c.kind == "cylindrical" and abs(np.dot(c.axis, up)) > 0.9
-                                        for c in g.edges[p, q]["contacts"]):
+        for q in g.neighbors(p):
+            if q in state and any(c.kind == "cylindrical" and abs(np.dot(c.axis, up)) > 0.9
+                                  for c in g.edges[p, q]["contacts"]):
                 return True
         across = [d for d in self.rel.directions if abs(np.dot(d, up)) < 1e-9]
         return bool(across) and not any(self.rel.removable(p, state, d) for d in across)
@@ -340,8 +348,7 @@ class Evaluator:
         """The placed parts ``p`` rests on: touching it, and in its way downwards."""
         down = tuple(float(-x) for x in up)
         g = self.rel.contacts
-        return tuple(sorted(q for q in state - {p}
-                            if g.has_edge(p, q) and self.rel.oracle.blocked(p, q, down)))
+        return tuple(sorted(q for q in g.neighbors(p) if q in state and self.rel.oracle.blocked(p, q, down)))
 
     def _column(self, step, top, state, up, table) -> Column:
         """The free-standing column under ``top``: parts not held sideways, each resting on
@@ -378,7 +385,7 @@ class Evaluator:
         return Column(step=step, top=top, parts=tuple(parts), height=round(float(np.ptp(heights)), 6),
                       diameter=round(diameter, 6), margin=round(margin, 6), tip_angle_deg=round(tip, 4))
 
-    def _loose(self, p, placed_parts, welded) -> bool:
+    def _loose(self, p, welded) -> bool:
         """A pin through the aligned holes of a weld not yet made."""
         return any(p in pins and w not in welded for w, (_, pins) in self.aligned.items()) and \
             self.asm.parts[p].category == "pin"
@@ -433,9 +440,10 @@ class _PrefixEngine:
         engine = self.engine
         for step in range(keep, len(prefix)):
             x = prefix[step]
-            engine.declare(Placed(item=x, step=step, after=step - 1))
+            layer = [Placed(item=x, step=step, after=step - 1)]
             if x.startswith("weld:"):
-                engine.declare(Welded(weld=x[5:]))
+                layer.append(Welded(weld=x[5:]))
+            engine.declare(*layer)
             engine.run()
             self.items.append(x)
             self.marks.append(self._top())

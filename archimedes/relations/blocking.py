@@ -154,4 +154,10 @@ class BlockingOracle:
 
 
 def _key(d) -> tuple:
+    """A direction as the unit tuple every cache is keyed by."""
+    return _unit_key(tuple(float(x) for x in d))
+
+
+@lru_cache(maxsize=4096)
+def _unit_key(d: tuple) -> tuple:
     return tuple(float(x) for x in np.round(unit(d), 12))
