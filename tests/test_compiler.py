@@ -329,5 +329,9 @@ def test_a_tray_too_small_is_named_and_a_feeder_layout_is_not_simulated(compiled
     slots = result["compilation"].layout.slots
     assert slots["pin_1"].feeder and slots["pin_1"].center == slots["pin_4"].center
     assert slots["cog_1"].feeder != slots["pin_1"].feeder and slots["wheel"].feeder is None
+    program = (tmp_path / "pattern_wheel.v2").read_text()
+    assert program.count(f"SET pick.{slots['pin_1'].feeder} =") == 1      # the pins share their feeder's pick
+    assert "SET pick.pin_1 " not in program
+    assert "CALL vis.correct(fit_cog_1[,], pick.cog_1)" in program      # vision corrects a pick of its own
     with pytest.raises(InputError, match="2 feeders, which the simulation does not model"):
         simulate(plan, asm, ManifoldModeler(asm), snug, params, frames=False)

@@ -263,10 +263,12 @@ class Compilation:
             g = self.grasps[p]
             pick = self._pick(p) - [0, 0, g.grip_depth]
             place = self._place(p) - [0, 0, g.grip_depth]
+            # a feeder's parts share its pick, unless vision corrects the pick in place
+            source = p if p in self.fits else self.layout.slots[p].feeder or p
             if p in self.fits:
                 out.append({"action": "vision", "index": index + 1, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
-                            "pick": loc("pick", p, pick, tool=g.tool)})
-            items.append({"part": p, "pick": loc("pick", p, pick, tool=g.tool),
+                            "pick": loc("pick", source, pick, tool=g.tool)})
+            items.append({"part": p, "pick": loc("pick", source, pick, tool=g.tool),
                           "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})
         t = self.cell.tools[self.grasps[parts[0]].tool]
         grip = t.get("io_close", t.get("io_on", 1))

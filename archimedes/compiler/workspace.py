@@ -158,9 +158,16 @@ def layout_png(layout: Layout, names: dict[str, str], reach: float, base, title:
     for name, pos in layout.stations.items():
         ax.plot([pos[0]], [pos[1]], "r^", ms=10)
         ax.annotate(f"station {name}", (pos[0], pos[1] + 15), ha="center", color="r")
+    shown: dict[tuple, list[Slot]] = {}          # a feeder's parts share one slot
     for s in layout.slots.values():
-        ax.add_patch(Circle(s.center[:2], s.radius, fc="#e8c26a", ec="#7a5a10"))
-        ax.annotate(names.get(s.part, s.part), s.center[:2], ha="center", va="center", fontsize=7)
+        shown.setdefault((s.center, s.radius), []).append(s)
+    for (center, radius), here in shown.items():
+        ax.add_patch(Circle(center[:2], radius, fc="#e8c26a", ec="#7a5a10"))
+        if len(here) == 1:
+            ax.annotate(names.get(here[0].part, here[0].part), center[:2], ha="center", va="center", fontsize=7)
+        else:                                    # beside the slot: feeders are many and small
+            ax.annotate(f"{here[0].feeder}: {len(here)} parts", (center[0] + radius + 2, center[1]),
+                        ha="left", va="center", fontsize=7)
     ax.set_aspect("equal")
     ax.autoscale_view()
     pts = np.array([s.center[:2] for s in layout.slots.values()] + [list(base[:2])])

@@ -79,6 +79,7 @@ class ManifoldModeler:
         # answers of pair queries, in the first part's frame, by what they depend on
         self._local_contacts: dict[tuple, list[Contact]] = {}
         self._local_along: dict[tuple, float | bool] = {}
+        self._poses: dict[tuple, tuple[RestingPose, ...]] = {}
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -187,6 +188,14 @@ class ManifoldModeler:
         return float(hull.area()), np.round(outline, 9).tolist()
 
     def stable_poses(self, a: str) -> list[RestingPose]:
+        # the poses depend on the part model and its orientation, not on where it stands
+        part = self._part(a)
+        key = (part.signature, _rounded(part.world_from_part[:3, :3]).tobytes())
+        if key not in self._poses:
+            self._poses[key] = tuple(self._resting_poses(a))
+        return list(self._poses[key])
+
+    def _resting_poses(self, a: str) -> list[RestingPose]:
         v, f = self._mesh(a)
         _, com = mass_properties(v, f)
         hull = mf.Manifold.hull_points(v).to_mesh64()
