@@ -90,6 +90,42 @@ def test_gearbox_side_cover_direction_comes_from_the_geometry():
     assert ("input_gear", "side_cover") in rel.kernel.edges
 
 
+# a pin in a blind hole of a block, open to -x, with two plates standing in its way out:
+# the near plate covers the pin but leaves upwards, so it cannot stand for the far one
+SIDE_EXIT = {"units": "mm", "parts": [
+    {"name": "block", "shape": {"box": [20, 20, 20], "holes": [
+        {"diameter": 2.04, "at": [-10, 0, 10], "axis": [1, 0, 0], "depth": 8}]}},
+    {"name": "pin", "category": "pin", "shape": {"stepped_cylinder": [[2.0, 12.0]]},
+     "pose": {"translate": [-14, 0, 10], "rotate": [0, 90, 0]}},
+    {"name": "near", "shape": {"box": [4, 10, 20]}, "pose": {"translate": [-20, 0, 0]}},
+    {"name": "far", "shape": {"box": [4, 10, 20]}, "pose": {"translate": [-30, 0, 0]}}]}
+
+
+@pytest.mark.parametrize("name", ["gearbox", "multi_48", "side_exit"])
+def test_multi_direction_precedence_keeps_every_blocker_in_its_closure(name):
+    """Pruned blockers (beyond a covering blocker that leaves the same way) are implied:
+    the closure is that of every part's full blocker set along its own direction."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    spec = {"multi_48": FAMILIES["multi"](48), "side_exit": SIDE_EXIT}.get(name)
+    asm = load_assembly(name) if spec is None else assembly_from_spec(spec, name)
+    rel = analyze(asm, ManifoldModeler(asm))
+    assert not rel.unidirectional
+    full = nx.DiGraph()
+    full.add_nodes_from(asm.names)
+    first = rel.directions[0]
+    for a, d in rel.removal_direction.items():
+        full.add_edges_from((a, b) for b in rel.oracle.blockers(a, first if d is None else d))
+    assert set(rel.precedence.edges) <= set(full.edges)
+    assert set(nx.transitive_closure_dag(rel.precedence).edges) == set(nx.transitive_closure_dag(full).edges)
+    if name == "multi_48":
+        assert len(rel.precedence.edges) < len(full.edges) / 3      # the long rows are pruned
+    if name == "side_exit":
+        assert rel.removal_direction["pin"] == (-1.0, 0.0, 0.0)
+        assert {("pin", "near"), ("pin", "far")} <= set(rel.precedence.edges)
+
+
 def test_interlocked_links_are_reported_with_their_names():
     _, rel = relations("chain_links")
     (group,) = rel.groups

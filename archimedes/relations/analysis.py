@@ -211,29 +211,48 @@ def _disassemble(names, directions, oracle, blocking, base):
     direction serves every part that it can.
 
     Removing a part never hinders another, so this greedy search finds a complete
-    sequence whenever one exists.
+    sequence whenever one exists. Each part and direction keeps the blocker that last
+    stopped it (its witness), and is looked at again only when that blocker leaves.
     """
-    remaining = list(names)
+    index = {n: i for i, n in enumerate(names)}
+    state = set(names)
+    witness: dict[tuple, str | None] = {}
+    waiting: dict[str, list[tuple]] = {}          # blocker -> the (part, direction) it stops
+    free = [set() for _ in directions]            # per direction: the parts that can leave
+
+    def look(a, k):
+        hit = oracle.blockers(a, directions[k], within=state - {a}, first=True)
+        witness[a, k] = hit[0] if hit else None
+        if hit:
+            waiting.setdefault(hit[0], []).append((a, k))
+        else:
+            free[k].add(a)
+
+    for k in range(len(directions)):
+        for a in names:
+            look(a, k)
     order, removal_dir = [], {}
-    while len(remaining) > 1:
-        state = set(remaining)
+    while len(state) > 1:
         moved = None
-        movable = [p for p in reversed(remaining) if p != base] or [base]
-        for d in directions:
-            for a in movable:
-                if not oracle.blockers(a, d, within=state - {a}, first=True):
-                    moved = (a, d)
-                    break
-            if moved:
+        for k, d in enumerate(directions):
+            movable = free[k] - {base}        # two or more remain: the base stays
+            if movable:
+                moved = (max(movable, key=index.get), k)
                 break
         if moved is None:
-            return order, removal_dir, remaining
-        a, d = moved
+            return order, removal_dir, [n for n in names if n in state]
+        a, k = moved
         order.append(a)
-        removal_dir[a] = d
-        remaining.remove(a)
-    order.append(remaining[0])
-    removal_dir[remaining[0]] = None
+        removal_dir[a] = directions[k]
+        state.discard(a)
+        for s in free:
+            s.discard(a)
+        for x, j in waiting.pop(a, []):
+            if x in state and witness.get((x, j)) == a:
+                look(x, j)
+    last = next(iter(state))
+    order.append(last)
+    removal_dir[last] = None
     return order, removal_dir, []
 
 
@@ -266,17 +285,24 @@ def _precedence(order, removal_dir, oracle, blocking):
     Each part goes in along the reverse of its removal direction, so every part that
     its removal sweep meets must come after it. When all parts share one direction
     (the paper's z-assembly) the direct blocking graph of that direction is the order;
-    otherwise each part's full blocker set along its own direction is used.
+    otherwise each part's blockers along its own direction, less those beyond a blocker
+    that covers it and leaves the same way (that blocker's own edges imply them).
     """
     prec = nx.DiGraph()
     prec.add_nodes_from(reversed(order))
     dirs = {d for d in removal_dir.values() if d is not None}
     unidirectional = len(dirs) <= 1
     first = next(iter(blocking))
-    for a, d in removal_dir.items():
-        # the base is put down first, from above: its sweep is along the first direction
-        d = (next(iter(dirs)) if unidirectional and dirs else first) if d is None else d
-        hits = list(blocking[d].successors(a)) if unidirectional else oracle.blockers(a, d)
+    # the base is put down first, from above: its sweep is along the first direction
+    sweep = {a: (next(iter(dirs)) if unidirectional and dirs else first) if d is None else d
+             for a, d in removal_dir.items()}
+    for a, d in sweep.items():
+        if unidirectional:
+            hits = list(blocking[d].successors(a))
+        else:
+            # a blocker leaving along the same direction stands for the parts beyond it
+            # that it covers: their edges follow from its own (see direct_blockers)
+            hits = oracle.direct_blockers(a, d, covers=lambda c: sweep.get(c) == d)
         prec.add_edges_from((a, b) for b in hits)
     return prec, unidirectional
 

@@ -132,12 +132,13 @@ class BlockingOracle:
                     break
         return out
 
-    def direct_blockers(self, a: str, d) -> list[str]:
+    def direct_blockers(self, a: str, d, covers=None) -> list[str]:
         """Blockers of A along d, less those implied through a nearer one.
 
         A farther part C is skipped when a blocker B already found covers A's silhouette
         and C lies wholly beyond B: then B is blocked by C (if A could reach C at all),
-        so A -> B -> C keeps the order. Every edge returned is a true collision.
+        so A -> B -> C keeps the order. ``covers(B)``, if given, says which blockers may
+        stand in for the parts beyond them. Every edge returned is a true collision.
         """
         d = _key(d)
         found: list[str] = []
@@ -148,7 +149,7 @@ class BlockingOracle:
                 continue
             if self.blocked(a, c, d):
                 found.append(c)
-                if self.shadows(a, c, d):
+                if (covers is None or covers(c)) and self.shadows(a, c, d):
                     covering.append(self.extent(c, d)[1])
         return found
 
