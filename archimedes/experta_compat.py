@@ -11,10 +11,11 @@ experta's Rete matcher is correct but does two things in O(memory) that need not
 
 * the root hands every fact to every pattern's type test (a copy of the token for each);
   :func:`_route_by_type` sends it only to the tests of its own type;
-* a join compares each arriving token with every token on the other side;
-  :func:`_hashed_joins` compares it only with the tokens that bind the variables both
-  sides share to the same values, and still runs experta's own match on each of those,
-  so the matches (and negated bindings) are exactly experta's.
+* a join, or a NOT, compares each arriving token with every token on the other side;
+  :func:`_hashed_joins` and :func:`_hashed_negations` compare it only with the tokens
+  that bind the variables both sides share to the same values, and still run experta's
+  own match on each of those, so the matches (and negated bindings) are exactly
+  experta's.
 
 Both are patched into experta's classes here, once, before any engine is built.
 
@@ -51,14 +52,15 @@ from experta import (  # noqa: E402,F401
 )
 
 from experta.matchers.rete.check import TypeCheck  # noqa: E402
-from experta.matchers.rete.nodes import BusNode, OrdinaryMatchNode  # noqa: E402
+from experta.matchers.rete.nodes import BusNode, NotNode, OrdinaryMatchNode  # noqa: E402
 from experta.matchers.rete.token import Token  # noqa: E402
 
 
 _PATCHES: dict[type, dict] = {}
 _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
              for cls, names in ((BusNode, ("add", "remove")),
-                                (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")))}
+                                (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
+                                (NotNode, ("_reset", "_activate_left", "_activate_right")))}
 
 
 def _route_by_type() -> None:
@@ -87,70 +89,82 @@ def _route_by_type() -> None:
     _PATCHES[BusNode] = {"add": add, "remove": remove}
 
 
-class _JoinSide:
-    """One input of a join: its token infos, bucketed by the values of the variables
-    both inputs bind (``keys``), or in one bucket while those are not known."""
+class _Side:
+    """One input of a two-input node: its token infos (a list, or for a negation's left
+    input a dict of info to match count), bucketed by the values of the variables both
+    inputs bind (``keys``); one bucket while those are not known."""
 
-    def __init__(self):
-        self.buckets: dict = {(): []}
+    def __init__(self, kind: type):
+        self.kind = kind
+        self.buckets: dict = {(): kind()}
         self.keys: tuple = ()
         self.names: frozenset | None = None      # the variables its tokens bind
 
     def key_of(self, context: dict) -> tuple:
         return tuple(context[k] for k in self.keys)
 
+    def bucket(self, key: tuple):
+        return self.buckets.setdefault(key, self.kind())
+
     def rebucket(self, keys: tuple) -> None:
-        infos = [i for b in self.buckets.values() for i in b]
-        self.keys, self.buckets = keys, {}
-        for info in infos:
-            self.buckets.setdefault(self.key_of(dict(info.context)), []).append(info)
-        self.buckets.setdefault((), [])
+        old = [(i, b[i] if isinstance(b, dict) else None) for b in self.buckets.values() for i in b]
+        self.keys, self.buckets = keys, {(): self.kind()}
+        for info, count in old:
+            b = self.bucket(self.key_of(dict(info.context)))
+            if isinstance(b, dict):
+                b[info] = count
+            else:
+                b.append(info)
+
+
+def _reset_sides(left: type, right: type):
+    def reset(self):
+        self.left_memory, self.right_memory = _Side(left), _Side(right)
+        self._shared = None                     # None: not known yet; False: cannot bucket
+    return reset
+
+
+def _scan(node) -> None:
+    """Give up bucketing for this node: one bucket a side, as experta keeps them."""
+    node._shared = False
+    node.left_memory.rebucket(())
+    node.right_memory.rebucket(())
+
+
+def _key(node, mine: _Side, context: dict) -> tuple:
+    """The bucket of a token arriving at ``mine``. The shared variables are learnt from
+    the first token of each side; the node scans instead if a token binds another set
+    of variables, or a value cannot be hashed."""
+    here = frozenset(k for k in context if isinstance(k, str))
+    if mine.names is None:
+        mine.names = here
+    elif here != mine.names and node._shared is not False:
+        _scan(node)
+    left, right = node.left_memory, node.right_memory
+    try:
+        if node._shared is None and left.names is not None and right.names is not None:
+            shared = tuple(sorted(left.names & right.names))
+            left.rebucket(shared)
+            right.rebucket(shared)
+            node._shared = shared
+        key = mine.key_of(context)
+        hash(key)
+        return key
+    except TypeError:
+        _scan(node)
+        return ()
 
 
 def _hashed_joins() -> None:
     """Joins look up the matching side's bucket instead of scanning all of it."""
-    def reset(self):
-        self.left_memory, self.right_memory = _JoinSide(), _JoinSide()
-        self._shared = None                     # None: not known yet; False: cannot bucket
-
-    def scan(self):
-        """Give up bucketing for this node: one bucket a side, as experta keeps them."""
-        self._shared = False
-        self.left_memory.rebucket(())
-        self.right_memory.rebucket(())
-
-    def settle(self, mine: _JoinSide, context: dict) -> None:
-        """Learn the shared variables from the first token of each side; scan instead
-        if a token binds another set of variables, or a value cannot be hashed."""
-        here = frozenset(k for k in context if isinstance(k, str))
-        if mine.names is None:
-            mine.names = here
-        elif here != mine.names and self._shared is not False:
-            scan(self)
-        left, right = self.left_memory, self.right_memory
-        if self._shared is None and left.names is not None and right.names is not None:
-            shared = tuple(sorted(left.names & right.names))
-            try:
-                left.rebucket(shared)
-                right.rebucket(shared)
-                self._shared = shared
-            except TypeError:
-                scan(self)
-
-    def activation(self, token, mine: _JoinSide, other: _JoinSide, is_left: bool):
-        settle(self, mine, token.context)
-        try:
-            key = mine.key_of(token.context)
-            hash(key)
-        except TypeError:
-            scan(self)
-            key = ()
+    def activation(self, token, mine: _Side, other: _Side, is_left: bool):
+        key = _key(self, mine, token.context)
         info = token.to_info()
         if token.is_valid():
-            mine.buckets.setdefault(key, []).append(info)
+            mine.bucket(key).append(info)
         else:
             with suppress(ValueError):
-                mine.buckets.get(key, []).remove(info)
+                mine.bucket(key).remove(info)
         for other_data, other_context in list(other.buckets.get(key, ())):
             other_context = dict(other_context)
             left, right = (token.context, other_context) if is_left else (other_context, token.context)
@@ -165,9 +179,49 @@ def _hashed_joins() -> None:
                 child.callback(newtoken)
 
     _PATCHES[OrdinaryMatchNode] = {
-        "_reset": reset,
+        "_reset": _reset_sides(list, list),
         "_activate_left": lambda self, token: activation(self, token, self.left_memory, self.right_memory, True),
         "_activate_right": lambda self, token: activation(self, token, self.right_memory, self.left_memory, False)}
+
+
+def _hashed_negations() -> None:
+    """A NOT counts, for each left token, the right tokens that match it, looking only
+    in the bucket of the variables both sides bind."""
+    def activate_left(self, token):
+        key = _key(self, self.left_memory, token.context)
+        info = token.to_info()
+        rights = list(self.right_memory.buckets.get(key, ()))
+        mine = self.left_memory.bucket(key)
+        if token.is_valid():
+            count = sum(1 for _, rc in rights if self.matcher(token.context, dict(rc)))
+            mine[info] = count
+        else:
+            count = int(any(self.matcher(token.context, dict(rc)) for _, rc in rights))
+            del mine[info]
+        if count == 0:
+            for child in self.children:
+                child.callback(token)
+
+    def activate_right(self, token):
+        key = _key(self, self.right_memory, token.context)
+        info = token.to_info()
+        if token.is_valid():
+            self.right_memory.bucket(key).append(info)
+            inc = 1
+        else:
+            self.right_memory.bucket(key).remove(info)
+            inc = -1
+        lefts = self.left_memory.bucket(key)
+        for left in list(lefts):
+            if self.matcher(dict(left.context), token.context):
+                lefts[left] += inc
+                if (lefts[left] == 0 and inc == -1) or (lefts[left] == 1 and inc == 1):
+                    newtoken = left.to_valid_token() if inc == -1 else left.to_invalid_token()
+                    for child in self.children:
+                        child.callback(newtoken)
+
+    _PATCHES[NotNode] = {"_reset": _reset_sides(dict, list), "_activate_left": activate_left,
+                         "_activate_right": activate_right}
 
 
 def use_fast_matcher(on: bool = True) -> None:
@@ -180,6 +234,7 @@ def use_fast_matcher(on: bool = True) -> None:
 
 _route_by_type()
 _hashed_joins()
+_hashed_negations()
 use_fast_matcher()
 
 __all__ = [
