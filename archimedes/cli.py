@@ -322,7 +322,7 @@ def cmd_run(args) -> int:
         print(outcome.verdict)
         status = 0 if outcome.ok else 4
     atomic_write(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
-    print(f"wrote {out}/ (plan.yaml, layout.png, summary.json, the programs"
+    print(f"wrote {out}/ (plan.yaml, layout.svg, summary.json, the programs"
           + (", sim/)" if "simulation_ok" in summary else ")"))
     return status
 

@@ -209,7 +209,11 @@ def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):
     # parts used first are nearest the station
     order = result["compilation"].order
     assert order[0] == "base_disk"
-    assert (out / "layout.png").read_bytes()[:4] == b"\x89PNG"
+    import xml.etree.ElementTree as ET
+
+    picture = ET.parse(out / "layout.svg").getroot()
+    labels = [t.text for t in picture.iter("{http://www.w3.org/2000/svg}text")]
+    assert set(layout.slots) <= set(labels) and "station main" in labels
 
 
 def test_a_full_tray_presents_identical_parts_from_feeders():

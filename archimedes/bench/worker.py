@@ -80,12 +80,13 @@ def _import_all(case: dict) -> None:
     from ..compiler import compile  # noqa: F401
     from ..expert.engine import load_rule_sets
     from ..pipeline import plan_and_compile  # noqa: F401
-    from ..viz.figures import pyplot
 
-    pyplot()                                  # the workspace layout's figure
     load_rule_sets()
     if case.get("simulate"):
         from ..sim import simulate  # noqa: F401
+        from ..viz.figures import pyplot
+
+        pyplot()                              # the key frames' labels
 
 
 def _pipeline(asm, clock, simulate: bool) -> None:

@@ -24,7 +24,7 @@ from .pert import parts_needed_by, schedule
 from .skeleton import registry
 from .vision import features_of, precompute
 from .workcell import Workcell
-from .workspace import TrayFull, layout_png, plan_layout
+from .workspace import TrayFull, layout_svg, plan_layout
 
 CLEAR = 30.0          # mm above a pick or place for approach and depart
 SEARCH_FROM = 3.0     # mm above a seat where a guarded move starts searching at low speed
@@ -323,9 +323,9 @@ def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_
                                                    for t, locs in comp.locations.items()}},
                                     indent=2, sort_keys=True) + "\n")
     names = {p: p for p in asm.names}
-    atomic_write(out_dir / "layout.png", layout_png(comp.layout, names, comp.robot.link_1 + comp.robot.link_2,
+    atomic_write(out_dir / "layout.svg", layout_svg(comp.layout, names, comp.robot.link_1 + comp.robot.link_2,
                                                     comp.robot.base, f"{asm.name}: workspace layout"))
-    return {"targets": written, "layout": [str(layout), str(out_dir / "layout.png")], "compilation": comp}
+    return {"targets": written, "layout": [str(layout), str(out_dir / "layout.svg")], "compilation": comp}
 
 
 def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:

@@ -143,38 +143,15 @@ def _reclaim(layout: Layout, freed_parts: list[str], group: list[str], radius: d
     return tuple(float(c) for c in centre)
 
 
-def layout_png(layout: Layout, names: dict[str, str], reach: float, base, title: str) -> bytes:
-    """A top view of the cell: the robot's reach, the station(s) and the tray slots."""
-    from matplotlib.patches import Circle
+def layout_svg(layout: Layout, names: dict[str, str], reach: float, base, title: str) -> str:
+    """A top view of the cell: the robot's reach, the station(s) and the tray slots; a
+    feeder's parts, which share one slot, are drawn once with their count."""
+    from ..viz.charts import layout_svg as draw
 
-    from ..viz.figures import png_bytes, pyplot
-
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(9, 7), dpi=100)
-    ax.add_patch(Circle(base[:2], reach, fill=False, ls="--", ec="#888"))
-    ax.annotate("reach", (base[0] + reach * 0.7, base[1] + reach * 0.72), color="#666")
-    ax.plot([base[0]], [base[1]], "ks")
-    ax.annotate("robot", (base[0], base[1] - 40), ha="center")
-    for name, pos in layout.stations.items():
-        ax.plot([pos[0]], [pos[1]], "r^", ms=10)
-        ax.annotate(f"station {name}", (pos[0], pos[1] + 15), ha="center", color="r")
-    shown: dict[tuple, list[Slot]] = {}          # a feeder's parts share one slot
+    shown: dict[tuple, list[Slot]] = {}
     for s in layout.slots.values():
         shown.setdefault((s.center, s.radius), []).append(s)
-    for (center, radius), here in shown.items():
-        ax.add_patch(Circle(center[:2], radius, fc="#e8c26a", ec="#7a5a10"))
-        if len(here) == 1:
-            ax.annotate(names.get(here[0].part, here[0].part), center[:2], ha="center", va="center", fontsize=7)
-        else:                                    # beside the slot: feeders are many and small
-            ax.annotate(f"{here[0].feeder}: {len(here)} parts", (center[0] + radius + 2, center[1]),
-                        ha="left", va="center", fontsize=7)
-    ax.set_aspect("equal")
-    ax.autoscale_view()
-    pts = np.array([s.center[:2] for s in layout.slots.values()] + [list(base[:2])])
-    lo, hi = pts.min(axis=0) - 60, pts.max(axis=0) + 60
-    ax.set_xlim(min(lo[0], base[0] - 60), max(hi[0], max(p[0] for p in layout.stations.values()) + 60))
-    ax.set_ylim(min(lo[1], base[1] - 80), max(hi[1], max(p[1] for p in layout.stations.values()) + 60))
-    ax.set_xlabel("x (mm, cell frame)")
-    ax.set_ylabel("y (mm)")
-    ax.set_title(title)
-    return png_bytes(fig)
+    slots = [{"center": center, "radius": radius, "beside": len(here) > 1,
+              "label": names.get(here[0].part, here[0].part) if len(here) == 1
+              else f"{here[0].feeder}: {len(here)} parts"} for (center, radius), here in shown.items()]
+    return draw(slots, layout.stations, base, reach, title)

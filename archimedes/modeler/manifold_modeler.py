@@ -80,6 +80,7 @@ class ManifoldModeler:
         self._local_contacts: dict[tuple, list[Contact]] = {}
         self._local_along: dict[tuple, float | bool] = {}
         self._poses: dict[tuple, tuple[RestingPose, ...]] = {}
+        self._shapes: dict[tuple, tuple] = {}
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -159,14 +160,19 @@ class ManifoldModeler:
 
     @lru_cache(maxsize=None)
     def _properties(self, a: str) -> Properties:
+        # identical parts turned the same way differ only by a translation
         p = self._part(a)
-        v, f = self._mesh(a)
-        volume, com = mass_properties(v, f)
+        key = (p.signature, p.material, _rounded(p.world_from_part[:3, :3]).tobytes())
+        if key not in self._shapes:
+            v, f = self._mesh(a)
+            volume, com = mass_properties(v, f)
+            c, r = bounding_sphere(v)
+            self._shapes[key] = (p.world_from_part[:3, 3], volume, com, v.min(axis=0), v.max(axis=0), c, r)
+        at, volume, com, lo, hi, c, r = self._shapes[key]
+        shift = p.world_from_part[:3, 3] - at
         density = knowledge("materials")["materials"].get(p.material, {}).get("density", 7.85)
-        c, r = bounding_sphere(v)
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        return Properties(float(volume), float(volume * density / 1000.0), _t(com), _t(lo), _t(hi),
-                          _t(c), round(float(r), 9))
+        return Properties(float(volume), float(volume * density / 1000.0), _t(com + shift), _t(lo + shift),
+                          _t(hi + shift), _t(c + shift), round(float(r), 9))
 
     def footprint(self, a: str, down) -> tuple[float, list[list[float]]]:
         d = g.unit(down)

@@ -129,3 +129,63 @@ def _topological(succ: dict[int, list[int]], pred: dict[int, list[int]]) -> list
             if indeg[m] == 0:
                 heapq.heappush(ready, m)
     return out
+
+
+def layout_svg(slots: list[dict], stations: dict[str, tuple], base, reach: float, title: str) -> str:
+    """A top view of the cell in millimetres: the robot's reach, the stations and the
+    tray slots. ``slots`` are ``{center, radius, label, beside}`` (``beside``: the label
+    goes right of the slot, for small shared feeder slots)."""
+    base = (float(base[0]), float(base[1]))
+    xs = [s["center"][0] for s in slots] + [base[0]] + [p[0] for p in stations.values()]
+    ys = [s["center"][1] for s in slots] + [base[1]] + [p[1] for p in stations.values()]
+    lo_x, hi_x, lo_y, hi_y = min(xs) - 60, max(xs) + 60, min(ys) - 80, max(ys) + 60
+    plot_w, margin_l, margin_t = 760.0, 70.0, 50.0
+    scale = plot_w / (hi_x - lo_x)
+    plot_h = (hi_y - lo_y) * scale
+    width, height = margin_l + plot_w + 30, margin_t + plot_h + 60
+
+    def at(x, y):                             # mm in the cell frame to SVG pixels (y up)
+        return margin_l + (x - lo_x) * scale, margin_t + (hi_y - y) * scale
+
+    body = [f'<text x="{width / 2:.1f}" y="24" text-anchor="middle" font-size="14">{escape(title)}</text>',
+            f'<defs><clipPath id="plot"><rect x="{margin_l:.1f}" y="{margin_t:.1f}" width="{plot_w:.1f}" '
+            f'height="{plot_h:.1f}"/></clipPath></defs>',
+            f'<rect x="{margin_l:.1f}" y="{margin_t:.1f}" width="{plot_w:.1f}" height="{plot_h:.1f}" '
+            f'fill="none" stroke="#444444"/>']
+    step = _nice_step(max(hi_x - lo_x, hi_y - lo_y), 8)
+    for k in range(int(lo_x // step) + 1, int(hi_x // step) + 1):
+        x, y = at(k * step, lo_y)
+        body.append(f'<line x1="{x:.1f}" y1="{y:.1f}" x2="{x:.1f}" y2="{y + 5:.1f}" stroke="#444444"/>'
+                    f'<text x="{x:.1f}" y="{y + 18:.1f}" text-anchor="middle">{k * step:g}</text>')
+    for k in range(int(lo_y // step) + 1, int(hi_y // step) + 1):
+        x, y = at(lo_x, k * step)
+        body.append(f'<line x1="{x - 5:.1f}" y1="{y:.1f}" x2="{x:.1f}" y2="{y:.1f}" stroke="#444444"/>'
+                    f'<text x="{x - 8:.1f}" y="{y + 4:.1f}" text-anchor="end">{k * step:g}</text>')
+    body.append(f'<text x="{margin_l + plot_w / 2:.1f}" y="{height - 14:.1f}" text-anchor="middle">'
+                'x (mm, cell frame)</text>')
+    body.append(f'<text transform="translate(16 {margin_t + plot_h / 2:.1f}) rotate(-90)" '
+                'text-anchor="middle">y (mm)</text>')
+    body.append('<g clip-path="url(#plot)">')
+    bx, by = at(*base)
+    body.append(f'<circle cx="{bx:.1f}" cy="{by:.1f}" r="{reach * scale:.1f}" fill="none" stroke="#888888" '
+                'stroke-dasharray="6 4"/>')
+    rx, ry = at(base[0] + reach * 0.7, base[1] + reach * 0.72)
+    body.append(f'<text x="{rx:.1f}" y="{ry:.1f}" fill="#666666">reach</text>')
+    body.append(f'<rect x="{bx - 4:.1f}" y="{by - 4:.1f}" width="8" height="8" fill="black"/>'
+                f'<text x="{bx:.1f}" y="{by + 40 * scale:.1f}" text-anchor="middle">robot</text>')
+    for name, pos in sorted(stations.items()):
+        sx, sy = at(pos[0], pos[1])
+        body.append(f'<path d="M {sx:.1f} {sy - 7:.1f} L {sx + 6:.1f} {sy + 5:.1f} L {sx - 6:.1f} {sy + 5:.1f} z" '
+                    f'fill="#cc0000"/><text x="{sx:.1f}" y="{sy - 12:.1f}" text-anchor="middle" '
+                    f'fill="#cc0000">station {escape(name)}</text>')
+    for s in slots:
+        cx, cy = at(s["center"][0], s["center"][1])
+        r = s["radius"] * scale
+        body.append(f'<circle cx="{cx:.1f}" cy="{cy:.1f}" r="{r:.1f}" fill="#e8c26a" stroke="#7a5a10"/>')
+        if s["beside"]:
+            body.append(f'<text x="{cx + r + 3:.1f}" y="{cy + 3:.1f}" font-size="8">{escape(s["label"])}</text>')
+        else:
+            body.append(f'<text x="{cx:.1f}" y="{cy + 3:.1f}" text-anchor="middle" font-size="8">'
+                        f'{escape(s["label"])}</text>')
+    body.append("</g>")
+    return _svg(width, height, body)
