@@ -69,12 +69,11 @@ class Compilation:
         self.order = list(dict.fromkeys(order))
         self.up = up_of
         radius = {p: modeler.properties(p).sphere_radius for p in asm.names}
-        from ..expert.evaluate import shape_signature
 
         groups = [c["parts"] for c in plan["subassemblies"]["children"]] if "split" in plan.get("search", {}) else None
         try:
             self.layout = plan_layout(self.order, radius, up_of, cell.data["tray"], self.station, groups,
-                                      {p: shape_signature(asm.parts[p]) for p in asm.names})
+                                      {p: asm.parts[p].signature for p in asm.names})
         except TrayFull as exc:
             raise InputError(str(exc), f"workcell '{cell.name}'") from None
         # each subassembly is built at its own station: the first at the main one, later

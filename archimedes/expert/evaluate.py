@@ -99,11 +99,6 @@ class Evaluation:
         return lines
 
 
-def shape_signature(part) -> str:
-    """Identical parts (the same part model, whatever its pose) share a signature."""
-    return part.signature
-
-
 class Evaluator:
     """Runs the rules over candidate sequences of one assembly."""
 
@@ -115,7 +110,7 @@ class Evaluator:
         self.params = params or load_params()
         self.rule_dirs, self.disabled = tuple(rule_dirs), tuple(disabled)
         self.welds = {w.name: w for w in assembly.welds}
-        self.signature = {p.name: shape_signature(p) for p in assembly.parts.values()}
+        self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
         self._aligned_pins = {p for _, pins in self.aligned.values() for p in pins}
 
@@ -261,8 +256,8 @@ class Evaluator:
                 infeasible.append(_plain(f))
             elif isinstance(f, Reorder) and f["step"] == step:
                 reorders.append(_plain(f))
-            elif isinstance(f, Operator) and f["first_step"] <= step <= f["last_step"]:
-                op = _plain(f)
+            elif isinstance(f, Operator) and f["first_step"] <= step <= f["last_step"] and op is None:
+                op = _plain(f)                          # the newest
         infeasible.sort(key=lambda x: (x["kind"], x["part"]))
         reorders.sort(key=lambda x: (x["kind"], x["target"]))
         return StepResult(step, item, op, infeasible, reorders, list(firings))

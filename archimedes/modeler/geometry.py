@@ -10,9 +10,10 @@ the first contact of two translating polyhedra is a vertex of one meeting a face
 other, or an edge meeting an edge, so those events are enumerated in closed form, and
 each candidate is confirmed by a penetration test just past it: manifold3d's boolean
 decides the clear cases (no common volume, or a plainly positive one) and a strict
-numpy test the slivers in between. Touching and
-sliding contact (a face grazed by the motion) is not a collision; see
-:mod:`archimedes.constants` for the tolerance model.
+numpy test the slivers in between. :func:`collides` answers only whether A ever meets
+B, trying a few translations with the boolean before the events. Touching and sliding
+contact (a face grazed by the motion) is not a collision; see :mod:`archimedes.constants`
+for the tolerance model.
 """
 
 from __future__ import annotations

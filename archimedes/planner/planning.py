@@ -4,7 +4,7 @@ sequence exists (an operator's split, or one discovered automatically)."""
 from __future__ import annotations
 
 from ..errors import InputError
-from ..expert.evaluate import Evaluator, load_params, shape_signature
+from ..expert.evaluate import Evaluator, load_params
 from ..expert.sequences import item_order
 from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
@@ -19,7 +19,7 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
         modeler = open_modeler(asm)
         rel = analyze(asm, modeler)
     ev = Evaluator(asm, rel, modeler, params, rule_dirs, disabled)
-    sig = {p: shape_signature(asm.parts[p]) for p in asm.names}
+    sig = {p: asm.parts[p].signature for p in asm.names}
 
     def cost_fn(step_ops, orientation, fixtures):
         return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
