@@ -339,3 +339,22 @@ def test_a_tray_too_small_is_named_and_a_feeder_layout_is_not_simulated(compiled
     assert "CALL vis.correct(fit_cog_1[,], pick.cog_1)" in program      # vision corrects a pick of its own
     with pytest.raises(InputError, match="2 feeders, which the simulation does not model"):
         simulate(plan, asm, ManifoldModeler(asm), snug, params, frames=False)
+
+
+def test_identical_parts_share_one_vision_fit(tmp_path):
+    from archimedes.model.generate import pin_stack
+    from archimedes.sim.program import parse_program
+
+    asm = pin_stack(4)
+    params = load_params()
+    plan = plan_assembly(asm, params, budget=0)["plan"]
+    result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params, ["vplus", "sim"], tmp_path)
+    assert set(result["compilation"].fits) == {"disk_1", "disk_2", "disk_3", "disk_4"}
+    vplus = (tmp_path / "pin_stack_4.v2").read_text()
+    assert vplus.count("fit_disk_1[0,0] =") == 1 and "fit_disk_2[" not in vplus
+    assert "; disk_1, disk_2, disk_3, disk_4: from 16 feature coordinates" in vplus
+    assert "CALL vis.correct(fit_disk_1[,], pick.disk_3)" in vplus
+    prog = parse_program((tmp_path / "pin_stack_4.sim").read_text(), "pin_stack_4.sim")
+    fits = {c.args["fit"] for c in prog.commands if c.op == "VISION_FIT"}
+    located = [(c.args["part"], c.args["fit"]) for c in prog.commands if c.op == "LOCATE"]
+    assert fits == {"fit_disk_1"} and sorted(located) == [(f"disk_{k}", "fit_disk_1") for k in range(1, 5)]

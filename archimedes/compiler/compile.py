@@ -98,6 +98,7 @@ class Compilation:
                                         tools, prefer=tool_for(asm, p, params))
             if part.category in VISION_CATEGORIES:
                 self.fits[p] = precompute(p, features_of(part))
+        self._share_fits()
 
     def frame(self, up: tuple, station=None, parts: tuple | None = None) -> np.ndarray:
         """cell_from_design for the assembly (or just ``parts``, a subassembly built on a
@@ -208,17 +209,32 @@ class Compilation:
              # V+'s TRANS(x, y, z, 0, 180, r) points the tool down turned by -r about the cell's z
              "roll": f"{-yaw + 0.0:.3f}",
              "q": _quat_down(yaw)} for n, (x, y, z, yaw) in locs.items()]})
-        fits = [{"part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32), "n": 2 * len(f.nominal),
+        fits = [{"part": parts[0], "parts": _several(parts), "fit": self._fit_name(target, parts[0]),
+                 "n": 2 * len(f.nominal),
                  "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
                            for r in range(4) for k in range(f.matrix.shape[1])],
                  "size": f.matrix.size, "flat": ",".join(f"{v:.9g}" for v in f.matrix.reshape(-1)),
-                 "ox": f"{f.origin[0]:.4f}", "oy": f"{f.origin[1]:.4f}"} for p, f in self.fits.items()]
+                 "ox": f"{f.origin[0]:.4f}", "oy": f"{f.origin[1]:.4f}"}
+                for parts, f in self.fit_groups]
         out.append({"action": "begin", "fits": fits})
         out += body
         out.append({"action": "end", "program": out[0]["program"], "fits": fits})
         self.locations[target.name] = locs
         self.location_tools[target.name] = tool_of
         return out
+
+    def _share_fits(self) -> None:
+        """One fit per distinct matrix (identical parts share theirs), named after the
+        first part that has it: ``fit_groups`` and each part's ``fit_owner``."""
+        shared: dict[bytes, tuple[list[str], object]] = {}
+        for p, f in self.fits.items():
+            shared.setdefault(f.matrix.tobytes() + f.origin.tobytes(), ([], f))[0].append(p)
+        self.fit_groups = list(shared.values())
+        self.fit_owner = {p: parts[0] for parts, _ in self.fit_groups for p in parts}
+
+    @staticmethod
+    def _fit_name(target, part: str) -> str:
+        return _short(f"fit_{part}", 15 if target.name == "vplus" else 32)
 
     def _join(self, target, s, loc) -> dict:
         """Bring the built subassembly from its station onto the base, along the join."""
@@ -265,7 +281,8 @@ class Compilation:
             # a feeder's parts share its pick, unless vision corrects the pick in place
             source = p if p in self.fits else self.layout.slots[p].feeder or p
             if p in self.fits:
-                out.append({"action": "vision", "index": index + 1, "part": p, "fit": _short(f"fit_{p}", 15 if target.name == "vplus" else 32),
+                out.append({"action": "vision", "index": index + 1, "part": p,
+                            "fit": self._fit_name(target, self.fit_owner[p]),
                             "pick": loc("pick", source, pick, tool=g.tool)})
             items.append({"part": p, "pick": loc("pick", source, pick, tool=g.tool),
                           "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})
@@ -281,6 +298,12 @@ class Compilation:
                 "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}
         out.append(step)
         return out
+
+
+def _several(parts: list[str], shown: int = 4) -> str:
+    """``a, b, c`` or ``a, b, c, d and 96 more``."""
+    head = ", ".join(parts[:shown])
+    return head if len(parts) <= shown else f"{head} and {len(parts) - shown} more"
 
 
 def _quat_down(yaw_deg: float) -> str:

@@ -286,7 +286,7 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
         a = cmd.args
         op = cmd.op
         if op == "VISION_FIT":
-            fits[a["part"]] = np.array(a["matrix"], float).reshape(4, -1)
+            fits[a["fit"]] = np.array(a["matrix"], float).reshape(4, -1)
             continue
         if op == "STEP":
             runner.begin_step(a["n"])
@@ -305,7 +305,7 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
             runner.move_to(_above(cell.tcp_pose, 60.0))
         elif op == "LOCATE":
             q = runner.features(a["part"])
-            locs[a["loc"]] = correct(locs[a["loc"]], fits[a["part"]], q)
+            locs[a["loc"]] = correct(locs[a["loc"]], fits[a["fit"]], q)
             runner.log("vision_fit", part=a["part"], corrected=[round(v, 3) for v in locs[a["loc"]]])
         elif op == "PICK":
             runner.move_to(_above(at, a["clear"]), straight=False)

@@ -4,7 +4,7 @@ One command a line, ``#`` comments; lengths in mm, angles in degrees, cell frame
 
     PROGRAM name
     LOCATION name x y z yaw
-    VISION_FIT part n ORIGIN ox oy MATRIX f00,f01,...   (the 4 x n fit, row by row)
+    VISION_FIT fit n ORIGIN ox oy MATRIX f00,f01,...    (the 4 x n fit, row by row)
     BEGIN
     STEP n operator parts...    (where each plan step starts)
     TOOL tool AT loc            DROP_TOOL tool AT loc
@@ -28,7 +28,7 @@ NAME = r"[A-Za-z_][\w.]*"
 GRAMMAR = {
     "PROGRAM": rf"PROGRAM (?P<name>{NAME})",
     "LOCATION": rf"LOCATION (?P<name>{NAME}) (?P<x>{NUM}) (?P<y>{NUM}) (?P<z>{NUM}) (?P<yaw>{NUM})",
-    "VISION_FIT": rf"VISION_FIT (?P<part>{NAME}) (?P<n>\d+) ORIGIN (?P<ox>{NUM}) (?P<oy>{NUM}) "
+    "VISION_FIT": rf"VISION_FIT (?P<fit>{NAME}) (?P<n>\d+) ORIGIN (?P<ox>{NUM}) (?P<oy>{NUM}) "
                   rf"MATRIX (?P<matrix>{NUM}(?:,{NUM})*)",
     "STEP": rf"STEP (?P<n>\d+) (?P<operator>[\w-]+) (?P<items>{NAME}(?: {NAME})*)",
     "BEGIN": r"BEGIN",
@@ -99,7 +99,7 @@ def parse_program(text: str, source: str = "program") -> SimProgram:
         if op == "VISION_FIT":
             args["matrix"] = [float(v) for v in args["matrix"].split(",")]
             if len(args["matrix"]) != 4 * args["n"]:
-                raise InputError(f"the fit of {args['part']} has {len(args['matrix'])} numbers, not 4 x {args['n']}", where)
+                raise InputError(f"the fit {args['fit']} has {len(args['matrix'])} numbers, not 4 x {args['n']}", where)
             prog.commands.append(Command(no, op, args))
             continue
         if not begun:
