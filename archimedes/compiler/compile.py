@@ -38,10 +38,13 @@ def _short(name: str, limit: int) -> str:
     return name if len(name) <= limit else name[: limit - 3] + format(zlib.crc32(name.encode()) % 997, "03d")
 
 
+def _name(target, name: str) -> str:
+    """``name`` as the target may spell it (V+ names have at most 15 characters)."""
+    return _short(name, 15 if target.name == "vplus" else 32)
+
+
 def _loc_name(target, kind: str, part: str) -> str:
-    name = target.location_name.format(kind=kind, part=part)
-    limit = 15 if target.name == "vplus" else 32     # V+ names have at most 15 characters
-    return _short(name.replace("-", "_"), limit)
+    return _name(target, target.location_name.format(kind=kind, part=part).replace("-", "_"))
 
 
 class Compilation:
@@ -165,7 +168,7 @@ class Compilation:
 
         w = self.cell.data
         tools = self.cell.tools
-        out = [{"action": "header", "program": _short(self.asm.name, 15 if target.name == "vplus" else 32),
+        out = [{"action": "header", "program": _name(target, self.asm.name),
                 "assembly": self.asm.name, "plan_version": plan["schema"], "source": Path(plan.get("source", "")).name,
                 "steps": len(plan["steps"]), "speed": 50, "fixtures": ", ".join(f["name"] for f in plan["fixtures"]) or "none",
                 "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools]}]
@@ -209,7 +212,7 @@ class Compilation:
              # V+'s TRANS(x, y, z, 0, 180, r) points the tool down turned by -r about the cell's z
              "roll": f"{-yaw + 0.0:.3f}",
              "q": _quat_down(yaw)} for n, (x, y, z, yaw) in locs.items()]})
-        fits = [{"part": parts[0], "parts": _several(parts), "fit": self._fit_name(target, parts[0]),
+        fits = [{"part": parts[0], "parts": _several(parts), "fit": _name(target, f"fit_{parts[0]}"),
                  "n": 2 * len(f.nominal),
                  "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
                            for r in range(4) for k in range(f.matrix.shape[1])],
@@ -231,10 +234,6 @@ class Compilation:
             shared.setdefault(f.matrix.tobytes() + f.origin.tobytes(), ([], f))[0].append(p)
         self.fit_groups = list(shared.values())
         self.fit_owner = {p: parts[0] for parts, _ in self.fit_groups for p in parts}
-
-    @staticmethod
-    def _fit_name(target, part: str) -> str:
-        return _short(f"fit_{part}", 15 if target.name == "vplus" else 32)
 
     def _join(self, target, s, loc) -> dict:
         """Bring the built subassembly from its station onto the base, along the join."""
@@ -282,7 +281,7 @@ class Compilation:
             source = p if p in self.fits else self.layout.slots[p].feeder or p
             if p in self.fits:
                 out.append({"action": "vision", "index": index + 1, "part": p,
-                            "fit": self._fit_name(target, self.fit_owner[p]),
+                            "fit": _name(target, f"fit_{self.fit_owner[p]}"),
                             "pick": loc("pick", source, pick, tool=g.tool)})
             items.append({"part": p, "pick": loc("pick", source, pick, tool=g.tool),
                           "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})

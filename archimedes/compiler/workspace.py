@@ -16,6 +16,7 @@ so when given a layout with feeders.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -69,9 +70,7 @@ def plan_layout(order_of_use: list[str], radius: dict[str, float], up: dict[str,
     except TrayFull:
         # a feeder for each part model used more than once (in the same presentation)
         kind = {p: (sig[p], tuple(up[p])) for p in order_of_use if p in sig}
-        uses: dict[tuple, int] = {}
-        for k in kind.values():
-            uses[k] = uses.get(k, 0) + 1
+        uses = Counter(kind.values())
         names: dict[tuple, str] = {}
         for p, k in kind.items():
             names.setdefault(k, f"feeder_{len(names) + 1}")
