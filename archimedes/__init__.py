@@ -9,4 +9,4 @@ The package follows the pipeline, one subpackage a stage::
 Lengths are millimetres throughout; see :mod:`archimedes.constants`.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-from . import __version__
+from .about import version_line, version_text
 from .errors import ArchimedesError
 
 
@@ -445,7 +445,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
         description="Plan and execute mechanical assemblies from a solid model.")
-    parser.add_argument("--version", action="version", version=f"archimedes {__version__}")
+    parser.add_argument("--version", action="version", version=version_text(),
+                        help="archimedes' version and those of the packages its answers depend on")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     asm_help = "an assembly YAML file, a directory with assembly.yaml, a scene file, or a library name"
@@ -606,7 +607,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.debug:
             raise
         print(f"archimedes: internal error: {type(exc).__name__}: {exc} "
-              "(rerun with --debug for the traceback, and please report it)", file=sys.stderr)
+              f"(rerun with --debug for the traceback, and please report it with: {version_line()})",
+              file=sys.stderr)
         return 1
 
 

@@ -82,6 +82,12 @@ CASES = [
     ("obj-nan", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.obj}\n",
                  "a.obj": "v 0 0 0\nv nan 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"},
      ["check", "a.yaml"], "a.obj"),
+    ("stl-truncated-binary", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.stl}\n",
+                              "a.stl": _stl_binary([[(0, 0, 0), (10, 0, 0), (0, 10, 0)]] * 12)[:300]},
+     ["check", "a.yaml"], "a.stl"),
+    *[(f"{suffix}-binary-garbage", {"a.yaml": f"units: mm\nparts:\n  - {{name: a, mesh: a.{suffix}}}\n",
+                                    f"a.{suffix}": bytes(range(256)) * 4}, ["check", "a.yaml"], f"a.{suffix}")
+      for suffix in ("stl", "obj", "ply", "off", "3mf", "gltf", "glb")],
     ("mesh-unknown-format", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: a.xyz}\n", "a.xyz": "1 2 3\n"},
      ["check", "a.yaml"], "a.xyz"),
     ("mesh-is-a-folder", {"a.yaml": "units: mm\nparts:\n  - {name: a, mesh: sub}\n", "sub/x": "x"},
@@ -172,6 +178,8 @@ def test_a_hostile_input_gets_one_clear_line(case, tmp_path, run_cli, monkeypatc
     assert len(lines) == 1 and lines[0].startswith("archimedes: "), err
     assert message in lines[0], err
     assert "Traceback" not in err and "internal error" not in err, err
+    if name != "rule-import":                         # (that one names the user's missing module)
+        assert "No module named" not in err, err      # a dependency archimedes does not declare
     left = {p for p in tmp_path.rglob("*")} - before
     assert not [p for p in left if p.is_file()], f"left behind: {sorted(map(str, left))}"
 

@@ -24,6 +24,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from .. import __version__
+from ..about import version_line
 
 SCHEMA = "archimedes.batch/1"
 REUSABLE = ("ok", "bad_input", "no_plan")        # the same inputs give the same answer
@@ -38,10 +39,11 @@ def _sha(data: bytes) -> str:
 
 @lru_cache(maxsize=None)
 def environment_digest() -> str:
-    """The code, the bundled rules and the knowledge base this process runs with."""
+    """The code, the bundled rules and the knowledge base this process runs with, and
+    the versions of the packages whose releases change the answers."""
     from ..resources import data_dir
 
-    h = hashlib.sha256(__version__.encode())
+    h = hashlib.sha256(version_line().encode())
     package = Path(__file__).resolve().parents[1]
     for root in (package, data_dir("rules"), data_dir("knowledge_base")):
         for p in sorted(root.rglob("*")):
@@ -188,7 +190,7 @@ def run_stages(job: dict, out: Path, clock) -> dict:
         record.update(status="failed", stage=clock.current, error=_where(exc, job))
     except Exception as exc:  # a bug: the record says so, the batch goes on
         record.update(status="failed", stage=clock.current,
-                      error=f"internal error: {type(exc).__name__}: {exc}")
+                      error=f"internal error: {type(exc).__name__}: {exc} ({version_line()})")
     record["seconds"] = {k: round(v, 3) for k, v in clock.seconds.items()}
     return record
 

@@ -74,7 +74,7 @@ def features_of(part, count: int = 8) -> np.ndarray:
     """
     import manifold3d as mf
 
-    outline = mf.CrossSection.hull(mf.CrossSection(part.solid.project().to_polygons(), mf.FillRule.Positive))
+    outline = part.solid.project().hull()
     ring = np.asarray(outline.to_polygons()[0], float)
     idx = np.linspace(0, len(ring), num=min(count, len(ring)), endpoint=False).astype(int)
     return ring[idx]

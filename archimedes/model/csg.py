@@ -44,7 +44,7 @@ def transformed(solid: mf.Manifold, matrix: np.ndarray) -> mf.Manifold:
 
 
 def _cyl(diameter: float, height: float) -> mf.Manifold:
-    return mf.Manifold.cylinder(height, diameter / 2.0, circular_segments=tol.circular_segments)
+    return mf.Manifold.cylinder(height, diameter / 2.0, quality=tol.circular_segments)
 
 
 def _polygon(points, where: Where, what: str) -> np.ndarray:
@@ -83,7 +83,7 @@ def _primitive(kind: str, value, where: Where, depth: int = 0) -> mf.Manifold:
         contours = [_polygon(value["profile"], where, "extrusion profile")]
         for cut in value.get("cutouts", []) or []:
             contours.append(_polygon(cut, where, "extrusion cutout")[::-1])
-        section = mf.CrossSection(contours, mf.FillRule.Positive)
+        section = mf.CrossSection(contours)          # the positive fill rule
         if section.area() <= 0:
             raise where.error("extrusion profile is empty after its cutouts")
         return mf.Manifold.extrude(section, number(value["height"], where, "height", True))
@@ -183,7 +183,7 @@ def arrays_to_manifold(vertices: np.ndarray, faces: np.ndarray) -> mf.Manifold:
     """A manifold from a closed, oriented triangle mesh (raises ``ValueError`` if not one)."""
     mesh = mf.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
                      tri_verts=np.ascontiguousarray(faces, np.uint64))
-    solid = mf.Manifold(mesh)
-    if solid.status() != mf.Error.NoError:
-        raise ValueError(f"not a closed manifold solid ({solid.status().name})")
-    return solid
+    try:
+        return mf.Manifold(mesh)
+    except mf.ManifoldError as exc:     # manifold3d 4 raises where 3 returned a status
+        raise ValueError(f"not a closed manifold solid ({exc.code.name})") from None

@@ -42,7 +42,7 @@ def _load_any(path: Path):
             f"unsupported mesh format '{suffix}' (use one of {', '.join(sorted(MESH_SUFFIXES | STEP_SUFFIXES))})",
             str(path))
     try:
-        return trimesh.load(str(path), force=None, process=False)
+        return trimesh.load_scene(str(path), process=False)
     except Exception as exc:  # trimesh raises many kinds on corrupt files
         raise InputError(f"cannot read mesh: {type(exc).__name__}: {exc}".strip(), str(path)) from None
 
@@ -95,20 +95,15 @@ def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[
     ``units`` overrides the file; otherwise a format that carries units (glTF, 3MF,
     STEP) keeps its own, and a unitless one (STL, OBJ, PLY) is in ``default_units``.
     """
-    trimesh = _trimesh()
-    loaded = _load_any(path)
+    scene = _load_any(path)
     suffix = path.suffix.lower()
-    if isinstance(loaded, trimesh.Scene):
-        scale = _scale(units or _scene_units(loaded, suffix), str(path))
-        if not loaded.geometry:
-            raise InputError("file holds no geometry", str(path))
-        mesh = loaded.to_mesh() if hasattr(loaded, "to_mesh") else loaded.dump(concatenate=True)
-    else:
-        scale = _scale(units or default_units, str(path))
-        mesh = loaded
-    if not hasattr(mesh, "faces") or len(getattr(mesh, "faces", [])) == 0:
+    if not scene.geometry:
+        raise InputError("file holds no geometry", str(path))
+    if not any(len(getattr(g, "faces", ())) for g in scene.geometry.values()):
         raise InputError("file holds no triangles (a point cloud or an empty mesh?)", str(path))
-    mesh = mesh.copy()
+    scale = _scale(units or (_scene_units(scene, suffix) if suffix in SCENE_SUFFIXES else default_units),
+                   str(path))
+    mesh = scene.to_mesh()                            # every body, placed by the scene graph
     mesh.apply_scale(scale)
     return clean_solid(mesh, str(path), warnings)
 
@@ -119,11 +114,8 @@ def load_scene(path: Path, units: str | None, warnings: list[str]) -> list[tuple
     Bodies are named after their scene nodes (glTF/3MF) or products (STEP); repeated
     names get ``_2``, ``_3`` suffixes.
     """
-    trimesh = _trimesh()
     loaded = _load_any(path)
     suffix = path.suffix.lower()
-    if not isinstance(loaded, trimesh.Scene):
-        loaded = trimesh.Scene(loaded)
     scale = _scale(units or _scene_units(loaded, suffix), str(path))
     bodies, seen = [], {}
     for node in sorted(loaded.graph.nodes_geometry):
@@ -203,7 +195,7 @@ def load_dxf(path: Path, units: str | None, layer: str | None, warnings: list[st
                          + (f" on layer '{layer}'" if layer else ""), str(path))
     solids = []
     for (lo, hi), contours in sorted(spans.items()):
-        section = mf.CrossSection([c * scale for c in contours], mf.FillRule.EvenOdd)
+        section = mf.CrossSection.even_odd([c * scale for c in contours])
         if section.area() <= 0:
             continue
         solids.append(mf.Manifold.extrude(section, (hi - lo) * scale).translate((0, 0, lo * scale)))

@@ -22,6 +22,7 @@ import manifold3d as mf
 import numpy as np
 
 from ..constants import tol
+from ..model.csg import arrays_to_manifold
 from ..transforms import basis, cross
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
@@ -423,9 +424,10 @@ CLEAR_OVERLAP = 1e-6
 
 def _manifold(vertices, faces) -> mf.Manifold | None:
     """The mesh as a manifold3d solid, or ``None`` if manifold3d does not take it."""
-    solid = mf.Manifold(mf.Mesh64(vert_properties=np.ascontiguousarray(vertices, np.float64),
-                                  tri_verts=np.ascontiguousarray(faces, np.uint64)))
-    return solid if solid.status() == mf.Error.NoError else None
+    try:
+        return arrays_to_manifold(vertices, faces)
+    except ValueError:
+        return None
 
 
 def _overlaps(man_a, man_b, a: _Solid, b: _Solid, offset, eps: float) -> bool:

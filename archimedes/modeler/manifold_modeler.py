@@ -318,7 +318,7 @@ def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
                 e1, e2 = polys[:, 1] - polys[:, 0], polys[:, 2] - polys[:, 0]
                 clockwise = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0] <= 0
                 polys[clockwise] = polys[clockwise, ::-1]
-                return mf.CrossSection(list(polys), mf.FillRule.Positive)
+                return mf.CrossSection(list(polys))
 
             common = section(ta[pa]) ^ section(tb[pb])
             area = common.area()

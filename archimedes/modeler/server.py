@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from .. import __version__
+from ..about import version_line
 from ..errors import ArchimedesError, InputError
 from . import wire
 from .wire import Limits, ProtocolError
@@ -272,7 +273,8 @@ class _Handler(socketserver.BaseRequestHandler):
             except ProtocolError as exc:
                 reply = {"id": rid, "ok": False, "error": {"code": exc.code, "message": exc.message}}
             except Exception as exc:      # a bug: answer, log one line, keep serving
-                print(f"archimedes modeler: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+                print(f"archimedes modeler: internal error: {type(exc).__name__}: {exc} ({version_line()})",
+                      file=sys.stderr)
                 reply = {"id": rid, "ok": False, "error": {"code": "internal",
                                                            "message": f"{type(exc).__name__}: {exc}"}}
             if not self._send(reply):

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import manifold3d as mf
 import numpy as np
 
-from ..model.csg import manifold_to_arrays
+from ..model.csg import arrays_to_manifold, manifold_to_arrays
 from ..transforms import rotation_between
 
 CLEARANCE = 0.2      # mm round a part in a pocket or a cradle
@@ -46,9 +46,7 @@ class FixtureDesign:
                 "volume_mm3": round(float(self.solid().volume()), 3)}
 
     def solid(self) -> mf.Manifold:
-        mesh = mf.Mesh64(vert_properties=np.ascontiguousarray(self.vertices, np.float64),
-                         tri_verts=np.ascontiguousarray(self.faces, np.uint64))
-        return mf.Manifold(mesh)
+        return arrays_to_manifold(self.vertices, self.faces)
 
     def stl_bytes(self) -> bytes:
         import trimesh
@@ -67,10 +65,6 @@ def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
     return solid.transform([list(map(float, row)) for row in m[:3, :4]])
 
 
-def _silhouette(solid: mf.Manifold) -> mf.CrossSection:
-    return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive)
-
-
 def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate") -> FixtureDesign:
     """A nest plate whose top is the support surface at height ``table`` along ``up``,
     pocketed under each part of ``protruding`` (part -> depth below the table)."""
@@ -82,14 +76,14 @@ def design_nest(asm, protruding: dict[str, float], up, table: float, name: str =
     for n, s in parts.items():
         lo = s.bounding_box()[2]
         if lo <= table + 0.05:
-            foot = foot + _silhouette(s)
+            foot = foot + s.project()
     deepest = max(protruding.values())
     thickness = deepest + MARGIN + FLOOR
     outline = mf.CrossSection.hull(foot).offset(WALL, mf.JoinType.Round)
     plate = mf.Manifold.extrude(outline, thickness).translate((0, 0, table - thickness))
     pockets = {}
     for n, depth in sorted(protruding.items()):
-        hole = _silhouette(parts[n]).offset(CLEARANCE, mf.JoinType.Round)
+        hole = parts[n].project().offset(CLEARANCE, mf.JoinType.Round)
         pocket_depth = depth + MARGIN
         plate = plate - mf.Manifold.extrude(hole, pocket_depth + 1.0).translate((0, 0, table - pocket_depth))
         pockets[n] = pocket_depth
@@ -108,7 +102,7 @@ def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> 
     height = 0.5 * (hi - lo) + (lo - table)
     if height <= 0:
         return None
-    sil = _silhouette(s)
+    sil = s.project()
     ring = sil.offset(CLEARANCE + WALL, mf.JoinType.Round) - sil.offset(CLEARANCE, mf.JoinType.Round)
     sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table))
     solid = _apply(sleeve, back)

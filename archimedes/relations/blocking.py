@@ -56,7 +56,7 @@ class BlockingOracle:
         m = np.eye(4)[:3]
         m[:, :3] = r
         solid = self.assembly.parts[name].solid.transform([list(map(float, row)) for row in m])
-        return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive)
+        return solid.project()
 
     def candidates(self, a: str, d: tuple) -> list[str]:
         """Parts whose boxes meet A's box swept along d, nearest first (broad phase)."""

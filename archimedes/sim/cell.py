@@ -199,7 +199,7 @@ class Cell:
             if not g.kit_hole:
                 continue
             foot = self._tray_pose(name)
-            sil = mf.CrossSection(_silhouette_at(self.asm.parts[name], foot), mf.FillRule.Positive)
+            sil = _silhouette_at(self.asm.parts[name], foot)
             ring = sil.offset(2.2, mf.JoinType.Round) - sil.offset(0.2, mf.JoinType.Round)
             solid = mf.Manifold.extrude(ring, 2.0)
             kit = solid if kit is None else kit + solid
@@ -752,7 +752,7 @@ def revolution_axis(vertices: np.ndarray, com: np.ndarray) -> np.ndarray | None:
         axis = np.eye(3)[k]
         if np.abs(v @ axis).max() < 1e-9 and np.ptp(v @ axis) == 0:
             continue
-        for n in sorted({mf.get_circular_segments(1.0), 48, 96}):
+        for n in sorted({mf.CircularQuality().segments_for(1.0), 48, 96}):
             a = 2 * math.pi / n
             i, j = [x for x in range(3) if x != k]
             r = np.eye(3)
@@ -763,9 +763,7 @@ def revolution_axis(vertices: np.ndarray, com: np.ndarray) -> np.ndarray | None:
     return None
 
 
-def _silhouette_at(part, frame) -> list:
-    """The top-view outline of the part at ``frame`` (cell x, y), as polygons."""
-    import manifold3d as mf
-
+def _silhouette_at(part, frame):
+    """The top-view outline of the part at ``frame`` (cell x, y), a CrossSection."""
     solid = part.solid.transform([list(map(float, r)) for r in frame[:3, :4]])
-    return mf.CrossSection(solid.project().to_polygons(), mf.FillRule.Positive).to_polygons()
+    return solid.project()

@@ -94,7 +94,7 @@ def _open_holes(polys: list[np.ndarray]) -> list[np.ndarray]:
     holes = [p for p in polys if _signed_area(p) < 0]
     if not holes:
         return polys
-    region = mf.CrossSection([p.tolist() for p in outlines], mf.FillRule.Positive)
+    region = mf.CrossSection([p.tolist() for p in outlines])
     for h in holes:
         (x0, y0), (x1, y1) = h.min(axis=0), h.max(axis=0)
         region = region - mf.CrossSection.square((x1 - x0, y1 - y0)).translate((x0, y0))

@@ -105,7 +105,12 @@ def fixture_meshes(plan: dict, plan_dir: Path) -> dict:
         path = Path(plan_dir) / (f.get("stl") or f"{f['name']}.stl")
         if not path.is_file():
             raise InputError(f"the plan's fixture {f['name']} has no STL file here", str(path))
-        mesh = trimesh.load(path, force="mesh")           # STL is a triangle soup: merge it
+        try:
+            mesh = trimesh.load_mesh(path)       # STL is a triangle soup: merge it
+        except Exception as exc:                 # trimesh raises many kinds on corrupt files
+            raise InputError(f"cannot read the fixture's mesh: {type(exc).__name__}: {exc}", str(path)) from None
+        if len(getattr(mesh, "faces", ())) == 0:
+            raise InputError("the fixture's mesh holds no triangles", str(path))
         out[f["name"]] = (np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
     return out
 
