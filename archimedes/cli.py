@@ -441,11 +441,22 @@ def workcell_option(p) -> None:
     p.add_argument("--workcell", help="a workcell description (default knowledge_base/workcell.yaml)")
 
 
+class _Version(argparse.Action):
+    """``--version``: a line a package, unwrapped (argparse's own action rewraps)."""
+
+    def __init__(self, option_strings, dest, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_text())
+        parser.exit()
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="archimedes",
         description="Plan and execute mechanical assemblies from a solid model.")
-    parser.add_argument("--version", action="version", version=version_text(),
+    parser.add_argument("--version", action=_Version,
                         help="archimedes' version and those of the packages its answers depend on")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

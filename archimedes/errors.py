@@ -27,12 +27,16 @@ class InputError(ArchimedesError):
 
 
 class MissingExtraError(ArchimedesError):
-    """An optional dependency is needed for this input or output."""
+    """A package this input or output needs is not installed: an optional one (of the
+    extra ``extra`` in pyproject.toml), or with ``extra=None`` a required one that the
+    environment lost."""
 
     exit_code = 2
 
-    def __init__(self, package: str, extra: str, purpose: str):
-        super().__init__(
-            f"{purpose} needs the optional package '{package}': "
-            f"pip install 'archimedes[{extra}]'"
-        )
+    def __init__(self, package: str, extra: str | None, purpose: str):
+        if extra is None:
+            super().__init__(f"{purpose} needs the package '{package}', which archimedes requires "
+                             f"but this environment lacks: pip install {package}")
+        else:
+            super().__init__(f"{purpose} needs the optional package '{package}': "
+                             f"pip install 'archimedes[{extra}]'")

@@ -47,5 +47,5 @@ def pybullet():
         try:
             import pybullet as module
         except ImportError:
-            raise MissingExtraError("pybullet", "sim", "rendering and simulation") from None
+            raise MissingExtraError("pybullet", None, "rendering and simulation") from None
     return module
