@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from .about import version_line, version_text
 from .errors import ArchimedesError
@@ -157,7 +158,7 @@ def cmd_evaluate(args) -> int:
     sequence = [x.strip() for x in args.order.split(",") if x.strip()]
     ev = Evaluator(asm, rel, modeler, params, dirs, disabled).evaluate(sequence, args.orientation)
     if args.explain:
-        print("\n".join(ev.explain()))
+        print("\n".join(ev.explain(facts=args.explain == "facts")))
     else:
         for s in ev.steps:
             op = s.operator
@@ -201,7 +202,8 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def format_plan(plan: dict, explain: bool = False) -> str:
+def format_plan(plan: dict, explain: str | None = None) -> str:
+    """The plan as text; ``explain`` adds each step's rules, as ``"words"`` or ``"facts"``."""
     from .relations import direction_name
 
     lines = [f"{plan['assembly']}: {len(plan['steps'])} steps, {plan['orientation']['name']}"]
@@ -212,9 +214,11 @@ def format_plan(plan: dict, explain: bool = False) -> str:
         extra = f"  [{s['orientation']['name']}" + (f", fixture {s['fixture']}" if s["fixture"] else "") + "]"
         lines.append(f"  {s['index']:>3} {s['operator']:<13} {what}{onto} {d}{extra}")
         if explain:
-            lines += [f"        - {e}" for e in s["explanation"]]
+            lines += [f"        - {e}" for e in s.get("facts", []) if explain == "facts"]
+            lines += [f"        - {e}" for e in s["explanation"] if explain != "facts"]
     c = plan["cost"]
-    lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s, {c['tool_changes']} tool changes, "
+    lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s for one robot (estimated), "
+                 f"{c['tool_changes']} tool changes, "
                  f"{c['inversions']} inversions, {c['fixtures']} fixtures, {c['regrasps']} regrasps")
     srch = plan.get("search", {})
     if srch.get("first_feasible_cost") is not None:
@@ -333,8 +337,18 @@ def _simulate(plan, asm, args, plan_dir, program, out_dir, gif, text):
     from .sim.simulate import fixture_meshes, simulate
 
     _, _, params = _rules_setup(args)
+    print(f"simulating {len(plan['steps'])} steps in the pybullet cell ({program} program)",
+          file=sys.stderr, flush=True)
     return simulate(plan, asm, ManifoldModeler(asm), load_workcell(args.workcell), params, program,
-                    out_dir, gif, text, fixture_meshes(plan, plan_dir), frames=not args.no_frames)
+                    out_dir, gif, text, fixture_meshes(plan, plan_dir), frames=not args.no_frames,
+                    progress=_step_progress)
+
+
+def _step_progress(done: int, total: int, step) -> None:
+    """One line a simulated step on stderr, so that a long simulation is not silent."""
+    verdict = "ok" if step.status == "ok" else f"FAILED: {step.reason}"
+    print(f"  step {step.index} of {total}: {step.operator} {step.items}: {verdict} "
+          f"({step.end_s:.1f} s of cell time)", file=sys.stderr, flush=True)
 
 
 def cmd_simulate(args) -> int:
@@ -356,8 +370,16 @@ def cmd_simulate(args) -> int:
     outcome = _simulate(plan, asm, args, plan_file.parent, args.program, out,
                         Path(args.gif) if args.gif else None, text)
     print(outcome.verdict)
-    print(f"wrote {out}/ (log.json" + (", key frames and the animation)" if not args.no_frames else ")"))
+    print(f"wrote {out}/ (" + ", ".join(str(Path(f).relative_to(out)) if Path(f).is_relative_to(out) else f
+                                        for f in _summarised(outcome.files)) + ")")
     return 0 if outcome.ok else 4
+
+
+def _summarised(files: list[str]) -> list[str]:
+    """The files a simulation wrote, with the key frames as one entry."""
+    keys = [f for f in files if Path(f).name.startswith("step_")]
+    rest = [f for f in files if f not in keys]
+    return rest[:1] + ([f"{len(keys)} key frames"] if keys else []) + rest[1:]
 
 
 def _modeler_opener(args):
@@ -459,22 +481,26 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action=_Version,
                         help="archimedes' version and those of the packages its answers depend on")
     parser.add_argument("--debug", action="store_true", help="show tracebacks of internal errors")
+    # --debug after the command too (the internal-error line tells the user to add it)
+    debug = argparse.ArgumentParser(add_help=False)
+    debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                       help="show tracebacks of internal errors")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     asm_help = "an assembly YAML file, a directory with assembly.yaml, a scene file, or a library name"
 
-    p = sub.add_parser("check", help="validate an assembly and summarise it")
+    p = sub.add_parser("check", parents=[debug], help="validate an assembly and summarise it")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_check)
 
-    p = sub.add_parser("analyze", help="deduce contacts, blocking, precedence and its kernel")
+    p = sub.add_parser("analyze", parents=[debug], help="deduce contacts, blocking, precedence and its kernel")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", help="write the relations as JSON")
     p.add_argument("--mobility", action="store_true",
                    help="also give each part's free distance along every direction")
     p.set_defaults(func=cmd_analyze)
 
-    p = sub.add_parser("explode", help="the automatic exploded view (.png, .html or .glb)")
+    p = sub.add_parser("explode", parents=[debug], help="the automatic exploded view (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output file; its extension picks the format")
     p.set_defaults(func=cmd_explode)
@@ -491,24 +517,26 @@ def build_parser() -> argparse.ArgumentParser:
                        help="rules config: disabled_rules, rules dirs, parameter overrides "
                             "(default knowledge_base/rules.yaml)")
 
-    p = sub.add_parser("rules", help="list the rules, or write the rules page (--doc)")
+    p = sub.add_parser("rules", parents=[debug], help="list the rules, or write the rules page (--doc)")
     rule_options(p)
     p.add_argument("--doc", metavar="FILE", help="write the rules page as Markdown")
     p.set_defaults(func=cmd_rules)
 
-    p = sub.add_parser("evaluate", help="run the rules over one candidate sequence")
+    p = sub.add_parser("evaluate", parents=[debug], help="run the rules over one candidate sequence")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--order", required=True,
                    help="comma-separated items: part names and weld:<name>")
     p.add_argument("--orientation", default="+z", help="design axis pointing up: +z (upright), -z, ...")
-    p.add_argument("--explain", action="store_true", help="print why each rule fired")
+    p.add_argument("--explain", nargs="?", const="words", choices=("words", "facts"),
+                   help="print why each rule fired, in sentences (or =facts: the facts as declared)")
     rule_options(p)
     p.set_defaults(func=cmd_evaluate)
 
-    p = sub.add_parser("plan", help="plan the assembly: the generic plan (.yaml or .json)")
+    p = sub.add_parser("plan", parents=[debug], help="plan the assembly: the generic plan (.yaml or .json)")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", help="write the plan (.yaml or .json) and its fixtures' STL files")
-    p.add_argument("--explain", action="store_true", help="print the rules behind each step")
+    p.add_argument("--explain", nargs="?", const="words", choices=("words", "facts"),
+                   help="print the rules behind each step, in sentences (or =facts: the facts they matched)")
     p.add_argument("--split", metavar="A,B,...", help="the parts of the first subassembly, if a split is needed")
     p.add_argument("--answers", metavar="FILE", help="an answers file: split: [A, B, ...]")
     p.add_argument("--interactive", action="store_true", help="ask at the terminal for a split when one is needed")
@@ -518,7 +546,7 @@ def build_parser() -> argparse.ArgumentParser:
     rule_options(p)
     p.set_defaults(func=cmd_plan)
 
-    p = sub.add_parser("compile", help="compile a plan for targets (vplus, rapid, sim, pert, ...)")
+    p = sub.add_parser("compile", parents=[debug], help="compile a plan for targets (vplus, rapid, sim, pert, ...)")
     p.add_argument("plan", help="a plan file (.yaml or .json) from archimedes plan")
     p.add_argument("--target", action="append", required=True, metavar="NAME",
                    help="a target name (repeatable, or comma-separated)")
@@ -529,7 +557,7 @@ def build_parser() -> argparse.ArgumentParser:
     rule_options(p)
     p.set_defaults(func=cmd_compile)
 
-    p = sub.add_parser("run", help="the main job: plan the assembly and compile it for every target")
+    p = sub.add_parser("run", parents=[debug], help="the main job: plan the assembly and compile it for every target")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
@@ -540,19 +568,20 @@ def build_parser() -> argparse.ArgumentParser:
     rule_options(p)
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("simulate", help="run a plan's program in the pybullet workcell and check the result")
+    p = sub.add_parser("simulate", parents=[debug], help="run a plan's program in the pybullet workcell and check the result")
     p.add_argument("plan", metavar="PLAN_OR_RUN_DIR", help="a run directory (from archimedes run) or a plan file")
     p.add_argument("--program", choices=("sim", "vplus"), default="sim",
                    help="the program to execute: the sim program or the V+ program (default sim)")
     p.add_argument("--gif", help="where to write the animation (default OUT/assembly.gif)")
     p.add_argument("--out", help="output directory (default: sim/ or sim-vplus/ beside the plan)")
-    p.add_argument("--no-frames", action="store_true", help="no key frames, no animation")
+    p.add_argument("--no-frames", action="store_true",
+                   help="no key frames, and no animation unless --gif names one")
     workcell_option(p)
     p.add_argument("--assembly", help="the assembly, if the plan's source is not found")
     rule_options(p)
     p.set_defaults(func=cmd_simulate)
 
-    p = sub.add_parser("batch", help="plan (and compile) many assemblies in parallel, resumably")
+    p = sub.add_parser("batch", parents=[debug], help="plan (and compile) many assemblies in parallel, resumably")
     p.add_argument("inputs", nargs="+", metavar="INPUT",
                    help="directories, globs, manifests (.txt lines or YAML 'models:'), assembly files or "
                         "library names")
@@ -572,7 +601,7 @@ def build_parser() -> argparse.ArgumentParser:
     rule_options(p)
     p.set_defaults(func=cmd_batch)
 
-    p = sub.add_parser("bench", help="stage times and memory over growing assemblies, against the targets")
+    p = sub.add_parser("bench", parents=[debug], help="stage times and memory over growing assemblies, against the targets")
     p.add_argument("--sizes", default="13,50,200,1000", help="numbers of parts (default 13,50,200,1000)")
     p.add_argument("--families", default="stack,multi",
                    help="stack (pins and disks, like the pattern wheel) and multi (pinned from three sides)")
@@ -582,16 +611,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the report as JSON")
     p.set_defaults(func=cmd_bench)
 
-    p = sub.add_parser("modeler", help="the modeler as a network service")
+    p = sub.add_parser("modeler", parents=[debug], help="the modeler as a network service")
     msub = p.add_subparsers(dest="modeler_command", metavar="ACTION", required=True)
-    q = msub.add_parser("serve", help="answer modeler queries over TCP (JSON lines, protocol archimedes.modeler/1)")
+    q = msub.add_parser("serve", parents=[debug], help="answer modeler queries over TCP (JSON lines, protocol archimedes.modeler/1)")
     q.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1, loopback)")
     q.add_argument("--port", type=int, default=7411, help="TCP port (default 7411; 0 picks a free one)")
     q.add_argument("--token", help="shared secret the clients must present; required beyond loopback "
                                    "(or set ARCHIMEDES_MODELER_TOKEN)")
     q.set_defaults(func=cmd_modeler_serve)
 
-    p = sub.add_parser("show", help="render the assembled model (.png, .html or .glb)")
+    p = sub.add_parser("show", parents=[debug], help="render the assembled model (.png, .html or .glb)")
     p.add_argument("assembly", help=asm_help)
     p.add_argument("--out", required=True, help="output file; its extension picks the format")
     p.set_defaults(func=cmd_show)

@@ -10,6 +10,30 @@ Rule files import these with ``from archimedes.knowledge_base.facts import *``.
 
 from archimedes.experta_compat import Fact, Field
 
+def _dir(v) -> str:
+    """A design-frame unit vector in words: ``-z``, or its components."""
+    for k, axis in enumerate("xyz"):
+        if abs(abs(v[k]) - 1.0) < 1e-6:
+            return ("+" if v[k] > 0 else "-") + axis
+    return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
+
+
+def _and(names) -> str:
+    names = [str(n) for n in names]
+    names = ["the table" if n == "table" else n for n in names]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1] if names else "nothing"
+
+
+def sentence(fact) -> str:
+    """The fact in plain words (``--explain``); a fact type without its own sentence
+    is written as ``Name(key=value, ...)``."""
+    say = getattr(fact, "sentence", None)
+    if say is not None:
+        return say()
+    items = ", ".join(f"{k}={v!r}" for k, v in fact.as_dict().items() if not str(k).startswith("__"))
+    return f"{type(fact).__name__}({items})"
+
+
 __all__ = [
     "Part", "Dimensions", "Contact", "Fit", "BlockedAlong", "Entry", "AlignedHoles",
     "WeldSeam", "WeldVisibility", "Welded", "OnTable", "Supported", "Column",
@@ -24,6 +48,10 @@ class Chosen(Fact):
 
     step = Field(int, mandatory=True)
 
+    def sentence(self) -> str:
+        return f"an operator is chosen for step {self['step']}"
+
+
 
 class Param(Fact):
     """A domain parameter from ``knowledge_base/*.yaml``: ``section.key = value``."""
@@ -31,6 +59,10 @@ class Param(Fact):
     section = Field(str, mandatory=True)
     key = Field(str, mandatory=True)
     value = Field(object, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"the parameter {self['section']}.{self['key']} is {self['value']!r}"
+
 
 
 class Part(Fact):
@@ -42,6 +74,10 @@ class Part(Fact):
     material = Field(str, default="")
     signature = Field(str, default="")
 
+    def sentence(self) -> str:
+        return f"{self['name']} is a {self['category']}" + (f" of {self['material']}" if self.get('material') else "")
+
+
 
 class Dimensions(Fact):
     """A part's height along the current up direction, its diameter across it (mm) and
@@ -52,6 +88,10 @@ class Dimensions(Fact):
     diameter = Field(float, mandatory=True)
     mass = Field(float, default=0.0)
 
+    def sentence(self) -> str:
+        return f"{self['part']} is {self['height']:.3g} mm high and {self['diameter']:.3g} mm across"
+
+
 
 class Contact(Fact):
     """Two parts touch in the assembled pose: ``kind`` is planar or cylindrical."""
@@ -59,6 +99,10 @@ class Contact(Fact):
     a = Field(str, mandatory=True)
     b = Field(str, mandatory=True)
     kind = Field(str, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['a']} and {self['b']} touch ({self['kind']})"
+
 
 
 class Fit(Fact):
@@ -72,6 +116,10 @@ class Fit(Fact):
     role = Field(str, mandatory=True)
     vertical = Field(bool, default=False)
 
+    def sentence(self) -> str:
+        return (f"{self['part']} goes as a peg into the holes of {_and(self['others'])}" if self['role'] == "peg" else f"{self['part']} goes with its hole onto {_and(self['others'])}") + (", along the vertical" if self.get('vertical') else ", across the vertical")
+
+
 
 class BlockedAlong(Fact):
     """At ``step`` the new part, moved along ``direction``, would hit placed part ``by``."""
@@ -80,6 +128,10 @@ class BlockedAlong(Fact):
     part = Field(str, mandatory=True)
     by = Field(str, mandatory=True)
     direction = Field(tuple, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['part']} moved along {_dir(self['direction'])} would hit {self['by']}"
+
 
 
 class Entry(Fact):
@@ -91,6 +143,10 @@ class Entry(Fact):
     direction = Field(tuple, mandatory=True)
     from_above = Field(bool, mandatory=True)
 
+    def sentence(self) -> str:
+        return f"{self['part']} comes in along {_dir(self['direction'])}" + (", from above" if self['from_above'] else ", not from above")
+
+
 
 class AlignedHoles(Fact):
     """Parts ``parts`` (two disks to be welded) have holes that must stay aligned; the
@@ -100,6 +156,10 @@ class AlignedHoles(Fact):
     pins = Field(tuple, mandatory=True)
     weld = Field(str, default="")
 
+    def sentence(self) -> str:
+        return f"the holes of {_and(self['parts'])} must stay aligned for {_and(self['pins'])}"
+
+
 
 class WeldSeam(Fact):
     """A weld specification: the parts it joins and its spot points."""
@@ -107,6 +167,10 @@ class WeldSeam(Fact):
     weld = Field(str, mandatory=True)
     parts = Field(tuple, mandatory=True)
     points = Field(tuple, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"weld {self['weld']} joins {_and(self['parts'])} at {len(self['points'])} spots"
+
 
 
 class WeldVisibility(Fact):
@@ -118,17 +182,29 @@ class WeldVisibility(Fact):
     visible = Field(bool, mandatory=True)
     blockers = Field(tuple, default=())
 
+    def sentence(self) -> str:
+        return f"the laser " + ("can" if self['visible'] else "cannot") + f" see every spot of weld {self['weld']}" + (f" ({_and(self['blockers'])} in the way)" if self.get('blockers') else "")
+
+
 
 class Welded(Fact):
     """The weld has been made (its parts are now rigidly joined)."""
 
     weld = Field(str, mandatory=True)
 
+    def sentence(self) -> str:
+        return f"weld {self['weld']} is made"
+
+
 
 class OnTable(Fact):
     """The part rests on the table (the support surface) in the current orientation."""
 
     part = Field(str, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['part']} rests on the table"
+
 
 
 class Supported(Fact):
@@ -140,6 +216,10 @@ class Supported(Fact):
     part = Field(str, mandatory=True)
     on = Field(tuple, mandatory=True)
     held = Field(bool, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['part']} rests on {_and(self['on'])}" + (" and is held sideways" if self['held'] else " and is not held sideways")
+
 
 
 class Column(Fact):
@@ -156,6 +236,10 @@ class Column(Fact):
     margin = Field(float, mandatory=True)
     tip_angle_deg = Field(float, mandatory=True)
 
+    def sentence(self) -> str:
+        return f"{_and(self['parts'])} stand as a free column {self['height']:.3g} mm high on a {self['diameter']:.3g} mm footprint, toppling past {self['tip_angle_deg']:.3g} deg"
+
+
 
 class BelowSupport(Fact):
     """At ``step`` the new part would reach ``depth`` mm below the support surface."""
@@ -163,6 +247,10 @@ class BelowSupport(Fact):
     step = Field(int, mandatory=True)
     part = Field(str, mandatory=True)
     depth = Field(float, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['part']} would reach {self['depth']:.3g} mm below the support surface"
+
 
 
 class State(Fact):
@@ -176,11 +264,19 @@ class State(Fact):
     orientation = Field(str, mandatory=True)
     loose = Field(tuple, default=())
 
+    def sentence(self) -> str:
+        return f"at step {self['step']} {self['new']} comes in, {self['orientation']}, onto " + (_and(self['placed']) if self['placed'] else "an empty station")
+
+
 
 class Orientation(Fact):
     """The assembly's orientation: ``upright`` (design +z up) or ``inverted``."""
 
     value = Field(str, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"the assembly stands {self['value']}"
+
 
 
 class Fixture(Fact):
@@ -189,6 +285,10 @@ class Fixture(Fact):
     name = Field(str, mandatory=True)
     kind = Field(str, mandatory=True)
     supports = Field(tuple, default=())
+
+    def sentence(self) -> str:
+        return f"fixture {self['name']} ({self['kind']}) supports {_and(self.get('supports') or ())}"
+
 
 
 class Placed(Fact):
@@ -199,6 +299,10 @@ class Placed(Fact):
     item = Field(str, mandatory=True)
     step = Field(int, mandatory=True)
     after = Field(int, mandatory=True)
+
+    def sentence(self) -> str:
+        return f"{self['item']} went in at step {self['step']}"
+
 
 
 class Operator(Fact):
@@ -218,6 +322,10 @@ class Operator(Fact):
     weld = Field(str, default="")
     surfaces = Field(tuple, default=())
 
+    def sentence(self) -> str:
+        return f"{self['kind']} {_and(self['parts'])}" + (f" along {_dir(self['direction'])}" if self.get('direction') else "")
+
+
 
 class Infeasible(Fact):
     """The step cannot be done as the sequence stands: ``kind`` names the concern
@@ -229,6 +337,10 @@ class Infeasible(Fact):
     part = Field(str, mandatory=True)
     reason = Field(str, mandatory=True)
 
+    def sentence(self) -> str:
+        return f"{self['part']} is infeasible at step {self['step']} ({self['kind']}): {self['reason']}"
+
+
 
 class Reorder(Fact):
     """A way to derive a new candidate from an infeasible one: ``invert`` the sequence,
@@ -238,3 +350,6 @@ class Reorder(Fact):
     kind = Field(str, mandatory=True)
     target = Field(str, default="")
     cause = Field(str, default="")
+
+    def sentence(self) -> str:
+        return f"suggests to {self['kind']}" + (f" {self['target']}" if self.get('target') else "")

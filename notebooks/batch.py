@@ -18,7 +18,6 @@
 
 # %%
 import csv
-import tempfile
 from pathlib import Path
 
 import yaml
@@ -26,9 +25,9 @@ import yaml
 from archimedes.batch import run_batch
 from archimedes.model.generate import FAMILIES
 
-work = Path(tempfile.mkdtemp(prefix="batch-"))
+work = Path("out") / "batch"              # under the folder the notebook runs in
 models = work / "models"
-models.mkdir()
+models.mkdir(parents=True, exist_ok=True)
 for n in (3, 5, 7):
     (models / f"stack_{n}.yaml").write_text(yaml.safe_dump(FAMILIES["stack"](n)))
 (models / "broken.yaml").write_text("units: mm\nparts: [\n")
@@ -70,7 +69,8 @@ assert again["ran"] == 0
 # %%
 from distributed import LocalCluster
 
-with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
+with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None,
+                  local_directory=str(work / "dask")) as cluster:
     on_dask = run_batch([str(models)], work / "dask", scheduler=cluster.scheduler_address)
 print(on_dask["counts"])
 same = all((work / "out" / m / "plan.yaml").read_bytes() == (work / "dask" / m / "plan.yaml").read_bytes()

@@ -17,7 +17,6 @@
 # chart and the simulated cell. Everything it shows is computed as it runs.
 
 # %%
-import tempfile
 from pathlib import Path
 
 from IPython.display import SVG, Image, display
@@ -25,7 +24,8 @@ from IPython.display import SVG, Image, display
 from archimedes.model import load_assembly
 from archimedes.modeler import ManifoldModeler
 
-work = Path(tempfile.mkdtemp(prefix="walkthrough-"))
+work = Path("out") / "walkthrough"        # under the folder the notebook runs in
+work.mkdir(parents=True, exist_ok=True)
 asm = load_assembly("pattern_wheel")
 modeler = ManifoldModeler(asm)
 for name, part in asm.parts.items():

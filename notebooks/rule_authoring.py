@@ -20,7 +20,6 @@
 # welded.
 
 # %%
-import tempfile
 import textwrap
 from pathlib import Path
 
@@ -49,7 +48,8 @@ print(order(before))
 # comes from; its name starts with its module's name, so that no two rules collide.
 
 # %%
-rules = Path(tempfile.mkdtemp(prefix="my-rules-"))
+rules = Path("out") / "my-rules"          # under the folder the notebook runs in
+rules.mkdir(parents=True, exist_ok=True)
 (rules / "shop.py").write_text(textwrap.dedent('''
     """Shop practice of our welding cell."""
 

@@ -50,6 +50,18 @@ def test_show_unknown_format_leaves_no_file(run_cli, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_debug_works_before_and_after_the_command(monkeypatch):
+    import archimedes.cli as cli
+
+    def broken(args):
+        raise RuntimeError("a bug")
+
+    monkeypatch.setattr(cli, "cmd_rules", broken)
+    for argv in (["--debug", "rules"], ["rules", "--debug"]):
+        with pytest.raises(RuntimeError, match="a bug"):
+            cli.main(argv)
+
+
 def test_the_installed_command_reports_errors_without_a_traceback(tmp_path):
     bad = tmp_path / "a.yaml"
     bad.write_text("units: mm\nparts: [{name: a, shape: {box: [1, 1]}}]\n")

@@ -161,7 +161,7 @@ def test_the_v_plus_program_reads_like_a_programmers(compiled):
     text = (out / "pattern_wheel.v2").read_text()
     lines = text.splitlines()
     assert lines[0] == ".PROGRAM pattern_wheel()"
-    assert "assembly pattern_wheel" in lines[1] and "archimedes.plan/1" in lines[1]
+    assert "assembly pattern_wheel" in lines[1] and "archimedes.plan/2" in lines[1]
     for s in plan["steps"]:
         assert f"; --- step {s['index'] + 1}: {s['operator']}" in text
     # every location set is used by a motion, and nothing is repeated idly
@@ -177,7 +177,7 @@ def test_pert_outputs_agree_with_the_plan(compiled):
     _, plan, out, _ = compiled
     data = _json.loads((out / "pert" / "schedule.json").read_text())
     rows = {r["step"]: r for r in data["steps"]}
-    for u, v in plan["parallel"]:
+    for u, v in plan["precedence"]:
         assert rows[v]["earliest_start"] >= rows[u]["earliest_finish"] - 1e-9
     path = data["critical_path"]
     assert sum(rows[i]["duration_s"] for i in path) == pytest.approx(data["makespan_s"])
@@ -191,9 +191,18 @@ def test_pert_outputs_agree_with_the_plan(compiled):
     bars = [e for e in gantt.iter(f"{ns}rect") if e.find(f"{ns}title") is not None]
     assert len(bars) == len(rows)                       # one bar a step, red on the critical path
     assert sum(e.get("fill") == "#c0392b" for e in bars) == len(path)
+    # one robot: the plan's order with its tool changes, as long as the plan's makespan
+    robot = data["one_robot"]
+    assert [t["step"] for t in robot["tasks"] if t["step"] != ""] == [s["index"] for s in plan["steps"]]
+    changes = [t for t in robot["tasks"] if t["operator"] == "tool change"]
+    assert len(changes) == plan["cost"]["tool_changes"]
+    assert robot["makespan_s"] == pytest.approx(plan["cost"]["makespan_s"])
+    assert robot["makespan_s"] > data["makespan_s"]         # one robot is slower than the precedence allows
+    assert all(b["earliest_start"] == pytest.approx(a["earliest_finish"])
+               for a, b in zip(robot["tasks"], robot["tasks"][1:]))      # never two things at once
     network = ET.parse(out / "pert" / "pert.svg").getroot()
     assert len(list(network.iter(f"{ns}circle"))) == len(rows)
-    assert len([e for e in network.iter(f"{ns}line") if e.get("marker-end")]) == len(plan["parallel"])
+    assert len([e for e in network.iter(f"{ns}line") if e.get("marker-end")]) == len(plan["precedence"])
 
 
 def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):
@@ -289,9 +298,9 @@ def test_compile_and_run_commands(run_cli, tmp_path):
     code, _, err = run_cli("compile", tmp_path / "run" / "plan.yaml", "--target", "vpls", "--out", tmp_path / "d")
     assert code == 2 and "did you mean 'vplus'" in err
     bad = tmp_path / "bad.json"
-    bad.write_text('{"schema": "archimedes.plan/1", "steps": []}')
+    bad.write_text('{"schema": "archimedes.plan/2", "steps": []}')
     code, _, err = run_cli("compile", bad, "--target", "vplus", "--out", tmp_path / "e")
-    assert code == 2 and "not a valid archimedes.plan/1 plan" in err
+    assert code == 2 and "not a valid archimedes.plan/2 plan" in err
 
 
 def test_a_second_subassembly_is_built_where_the_first_freed_the_tray(tmp_path):

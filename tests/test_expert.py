@@ -155,7 +155,9 @@ def test_evaluation_is_deterministic(wheel):
 def test_explanations_name_the_rule_and_its_facts(wheel):
     text = "\n".join(evaluator(wheel).evaluate(GOOD).explain())
     assert "support_surface_below_base: A part cannot be placed through the support surface" in text
-    assert "because BelowSupport(step=2, part='pin_1', depth=0.8)" in text
+    assert "because pin_1 would reach 0.8 mm below the support surface" in text
+    facts = "\n".join(evaluator(wheel).evaluate(GOOD).explain(facts=True))
+    assert "because BelowSupport(step=2, part='pin_1', depth=0.8)" in facts
 
 
 def test_facts_grow_with_relations_not_pairs(wheel):

@@ -1,6 +1,7 @@
 """experta 1.9.4 imports on this Python and fires rules (archimedes.experta_compat)."""
 
 import sys
+from importlib import metadata
 
 from archimedes.experta_compat import MATCH, TEST, Fact, Field, KnowledgeEngine, Rule
 
@@ -28,7 +29,8 @@ def test_experta_fires_a_rule_on_this_python():
     engine.declare(PartFact(name="disk", height=1.2, diameter=30.0))
     engine.run()
     assert engine.tall == ["pin"]
-    assert sys.version_info >= (3, 10)  # the Python where the stock frozendict 1.2 fails
+    # with the frozendict that experta pins, which cannot import on Python >= 3.10 unpatched
+    assert metadata.version("frozendict") == "1.2" and sys.version_info >= (3, 10)
 
 
 def test_plain_import_works_after_the_compat_module():

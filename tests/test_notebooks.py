@@ -22,3 +22,4 @@ def test_a_notebook_runs_to_the_end(path, tmp_path):
     outputs = [o for c in notebook.cells if c.cell_type == "code" for o in c.get("outputs", [])]
     assert not [o for o in outputs if o.get("output_type") == "error"]
     assert any(o.get("output_type") in ("stream", "display_data", "execute_result") for o in outputs)
+    assert (tmp_path / "out").is_dir()          # its files are under the folder it ran in, not in /tmp

@@ -9,6 +9,7 @@ import select
 import subprocess
 import sys
 
+import networkx as nx
 import numpy as np
 import pytest
 import trimesh
@@ -115,10 +116,14 @@ def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):
     assert any("operators_insert" in e for e in step["explanation"])
     weld = next(s for s in plan["steps"] if s["operator"] == "weld")
     assert len(weld["weld"]["surfaces"]) == 4
-    # the DAG: the weld after the pins; the four cogs and the pins' step not in parallel
+    # the precedence DAG: the pins before the weld and before the cogs go onto them,
+    # the disks before the pins; and it is its own transitive reduction (the kernel)
     idx = {s["operator"] + ":" + ",".join(s["moving"]): s["index"] for s in plan["steps"]}
-    edges = {tuple(e) for e in plan["parallel"]}
-    assert all(a < b for a, b in edges)
+    dag = nx.DiGraph([tuple(e) for e in plan["precedence"]])
+    pins, cogs = idx["multi-insert:" + ",".join(PINS)], idx["multi-onsert:cog_1,cog_2,cog_3,cog_4"]
+    assert nx.has_path(dag, pins, weld["index"]) and nx.has_path(dag, pins, cogs)
+    assert nx.has_path(dag, idx["place:top_disk"], pins)
+    assert set(nx.transitive_reduction(dag).edges) == set(dag.edges)
     assert plan["subassemblies"]["children"][0]["parts"] == ["base_disk", "top_disk"]
 
 

@@ -134,10 +134,15 @@ def test_simulation_is_deterministic(wheel_run, run_cli, tmp_path):
     assert code == 0, err
     for name in ("log.json", "step_05.png", "assembly.gif"):
         assert (tmp_path / name).read_bytes() == (wheel_run / "sim" / name).read_bytes(), name
-    # drawing happens in a world of its own: pictures do not change the physics
-    code, _, err = run_cli("simulate", wheel_run, "--no-frames", "--out", tmp_path / "bare")
+    # drawing happens in a world of its own: pictures do not change the physics; a GIF
+    # asked for by name is written without the key frames, and each step is reported
+    bare = tmp_path / "bare"
+    code, out, err = run_cli("simulate", wheel_run, "--no-frames", "--gif", bare / "a.gif", "--out", bare)
     assert code == 0, err
-    assert (tmp_path / "bare" / "log.json").read_bytes() == (wheel_run / "sim" / "log.json").read_bytes()
+    assert (bare / "log.json").read_bytes() == (wheel_run / "sim" / "log.json").read_bytes()
+    assert (bare / "a.gif").read_bytes() == (wheel_run / "sim" / "assembly.gif").read_bytes()
+    assert not list(bare.glob("step_*.png")) and "(log.json, a.gif)" in out
+    assert "step 8 of 8: onsert washer: ok" in err
 
 
 def _reordered(wheel_run, tmp_path, order_of):
@@ -148,7 +153,7 @@ def _reordered(wheel_run, tmp_path, order_of):
     new["steps"] = [copy.deepcopy(steps[i]) for i in order]
     for k, s in enumerate(new["steps"]):
         s["index"] = k
-    new["parallel"] = [[k, k + 1] for k in range(len(steps) - 1)]
+    new["precedence"] = [[k, k + 1] for k in range(len(steps) - 1)]
     path = tmp_path / "plan.yaml"
     path.write_text(yaml.safe_dump(new, sort_keys=True))
     (tmp_path / "nest_plate.stl").write_bytes((wheel_run / "nest_plate.stl").read_bytes())

@@ -20,7 +20,7 @@ from ..planner.plan import operator_seconds, step_operator, validate
 from ..transforms import apply
 from ..viz.charts import gantt_svg, network_svg
 from .grasp import plan_grasp
-from .pert import parts_needed_by, schedule
+from .pert import one_robot, parts_needed_by, schedule
 from .skeleton import registry
 from .vision import features_of, precompute
 from .workcell import Workcell
@@ -330,7 +330,9 @@ def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_
     for name in target_names:
         target = reg[name]
         if target.generator == "pert":
-            written[name] = write_pert(plan, params, out_dir / name)
+            tools = {s["index"]: "welder" if s["operator"] == "weld" else comp.grasps[s["moving"][0]].tool
+                     for s in plan["steps"]}
+            written[name] = write_pert(plan, params, tools, out_dir / name)
             continue
         lines = list(target.generate(comp.actions(target)))
         path = out_dir / f"{comp.asm.name}.{target.extension}"
@@ -349,13 +351,16 @@ def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_
     return {"targets": written, "layout": [str(layout), str(out_dir / "layout.svg")], "compilation": comp}
 
 
-def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
-    """The production-planning target: schedule, critical path, when each part is needed."""
+def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -> list[str]:
+    """The production-planning target: the precedence schedule with its critical path
+    (as many robots as the precedence allows, no tool changes), the one-robot schedule
+    (the plan's order with its tool changes and turns, ``tools``: step -> tool), and when
+    each part is needed."""
     import csv
     import io
 
     durations = {s["index"]: operator_seconds(step_operator(s), params) for s in plan["steps"]}
-    sched = schedule(durations, plan["parallel"])
+    sched = schedule(durations, plan["precedence"])
     needed = parts_needed_by(plan["steps"], sched)
     rows = []
     for s in plan["steps"]:
@@ -369,9 +374,16 @@ def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["step"], lineterminator="\n")
     writer.writeheader()
     writer.writerows(rows)
+    d = params["durations"]
+    robot = one_robot([s["index"] for s in plan["steps"]], durations, tools,
+                      {s["index"]: tuple(s["orientation"]["up"]) for s in plan["steps"]},
+                      {r["step"]: (r["operator"], r["parts"]) for r in rows}, d["tool_change"], d["invert"])
+    robot_s = robot[-1]["earliest_finish"] if robot else 0.0
     files = {"schedule.csv": buf.getvalue(),
              "schedule.json": json.dumps({"makespan_s": sched.makespan, "critical_path": sched.critical_path,
-                                          "steps": rows, "parts_needed_by_s": needed}, indent=2, sort_keys=True) + "\n"}
+                                          "steps": rows, "parts_needed_by_s": needed,
+                                          "one_robot": {"makespan_s": robot_s, "tasks": robot}},
+                                         indent=2, sort_keys=True) + "\n"}
     mermaid = ["gantt", f"    title {plan['assembly']}: assembly schedule", "    dateFormat X", "    axisFormat %s"]
     for r in rows:
         tag = "crit, " if r["critical"] else ""
@@ -381,10 +393,13 @@ def write_pert(plan: dict, params: dict, out_dir: Path) -> list[str]:
     for name, text in files.items():
         atomic_write(out_dir / name, text)
         out.append(str(out_dir / name))
-    # the critical path's length: steps run in parallel where the precedence allows, and
-    # tool changes are not counted (the plan's cost counts them, for one robot)
+    # the critical path's length: steps run at the same time where the precedence
+    # allows, and tool changes are not counted; one robot takes robot_s
     span = f"critical path {sched.makespan:g} s"
-    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan['assembly']}: {span}"))
-    atomic_write(out_dir / "pert.svg", network_svg(rows, plan["parallel"], sched.critical_path,
+    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan['assembly']}: precedence schedule, {span} "
+                                                        f"(one robot: {robot_s:g} s, robot.svg)"))
+    atomic_write(out_dir / "robot.svg", gantt_svg(robot, f"{plan['assembly']}: one robot, {robot_s:g} s",
+                                                  "time (s); grey: tool changes and turns of the work"))
+    atomic_write(out_dir / "pert.svg", network_svg(rows, plan["precedence"], sched.critical_path,
                                                    f"{plan['assembly']}: PERT network, {span} (red)"))
-    return out + [str(out_dir / "gantt.svg"), str(out_dir / "pert.svg")]
+    return out + [str(out_dir / f) for f in ("gantt.svg", "robot.svg", "pert.svg")]

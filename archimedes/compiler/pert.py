@@ -55,6 +55,32 @@ def schedule(durations: dict[int, float], edges) -> Schedule:
     return Schedule(dict(durations), es, ef, ls, lf, makespan, path)
 
 
+def one_robot(order: list[int], durations: dict[int, float], tools: dict[int, str], ups: dict[int, tuple],
+              labels: dict[int, tuple[str, str]], change_s: float, invert_s: float) -> list[dict]:
+    """What one robot does, in the plan's order: each step after the one before it, with
+    a tool change between steps that use different tools and a turn of the work where
+    the orientation changes. Rows as :func:`~archimedes.viz.charts.gantt_svg` reads them;
+    the last row's ``earliest_finish`` is the robot's time."""
+    rows, t, tool, up = [], 0.0, None, ups[order[0]] if order else None
+
+    def task(step, operator, parts, seconds, setup=False):
+        nonlocal t
+        rows.append({"step": step, "operator": operator, "parts": parts, "duration_s": seconds,
+                     "earliest_start": round(t, 6), "earliest_finish": round(t + seconds, 6),
+                     "slack": 0.0, "critical": False, "setup": setup})
+        t += seconds
+
+    for i in order:
+        if ups[i] != up:
+            task("", "turn", "the work, " + " ".join(f"{x:g}" for x in ups[i]) + " up", invert_s, True)
+            up = ups[i]
+        if tool is not None and tools[i] != tool:
+            task("", "tool change", f"{tool} -> {tools[i]}", change_s, True)
+        tool = tools[i]
+        task(i, *labels[i], durations[i])
+    return rows
+
+
 def parts_needed_by(steps: list[dict], sched: Schedule) -> dict[str, float]:
     """For each part, the latest time its step may start: when it must be at hand."""
     out: dict[str, float] = {}

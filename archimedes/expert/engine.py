@@ -19,6 +19,7 @@ from pathlib import Path
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
 from ..errors import ArchimedesError, InputError
 from ..experta_compat import KnowledgeEngine, Rule
+from ..knowledge_base.facts import sentence
 from ..resources import data_dir
 
 
@@ -34,12 +35,17 @@ class Firing:
     rule: str
     summary: str
     module: str
-    facts: list[str]
+    facts: list[str]                                   # as Name(key=value, ...)
+    because: list[str] = field(default_factory=list)   # the same facts in plain words
     effects: list[str] = field(default_factory=list)
 
     def to_data(self) -> dict:
         return {"rule": self.rule, "module": self.module, "summary": self.summary,
-                "facts": self.facts, "effects": self.effects}
+                "facts": self.facts, "because": self.because, "effects": self.effects}
+
+    def sentence(self) -> str:
+        """``rule: summary Because fact; fact.``"""
+        return f"{self.rule}: {self.summary} Because {'; '.join(self.because)}."
 
 
 class BaseEngine(KnowledgeEngine):
@@ -70,7 +76,8 @@ class BaseEngine(KnowledgeEngine):
             fn = activation.rule._wrapped
             # experta keeps the matched facts in a set: list them in declaration order
             facts = sorted(activation.facts, key=lambda f: f.get("__factid__", 0))
-            self._current = Firing(fn.__name__, summary(fn), fn.__module__, [describe(f) for f in facts])
+            self._current = Firing(fn.__name__, summary(fn), fn.__module__, [describe(f) for f in facts],
+                                   [sentence(f) for f in facts])
             self.firings.append(self._current)
             try:
                 activation.rule(self, **{k: v for k, v in activation.context.items() if not k.startswith("__")})

@@ -83,15 +83,16 @@ class Evaluation:
     def failure(self) -> StepResult | None:
         return next((s for s in self.steps if not s.feasible), None)
 
-    def explain(self) -> list[str]:
-        """The chain of rule firings, in plain words, step by step."""
+    def explain(self, facts: bool = False) -> list[str]:
+        """The chain of rule firings, in plain words, step by step; with ``facts``, the
+        matched facts as they were declared (``Name(key=value, ...)``)."""
         lines = []
         for s in self.steps:
             lines.append(f"step {s.step}: {s.item}")
             for f in s.firings:
                 if f.effects:
                     lines.append(f"  {f.rule}: {f.summary}")
-                    lines.append(f"    because {'; '.join(f.facts)}")
+                    lines.append(f"    because {'; '.join(f.facts if facts else f.because)}")
             for inf in s.infeasible:
                 lines.append(f"  INFEASIBLE ({inf['kind']}): {inf['reason']}")
             for r in s.reorders:

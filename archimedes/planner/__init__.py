@@ -1,6 +1,6 @@
 """Stage 4: the planner (paper §IV) and its generic plan.
 
-``plan_assembly(assembly, ...)`` returns the plan data (schema ``archimedes.plan/1``)
+``plan_assembly(assembly, ...)`` returns the plan data (schema ``archimedes.plan/2``)
 and the fixtures it designed.
 """
 

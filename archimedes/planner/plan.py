@@ -1,6 +1,6 @@
 """The generic plan: the planner's output and the compiler's input.
 
-Its schema is ``archimedes/planner/plan.schema.json`` (``archimedes.plan/1``). A plan is
+Its schema is ``archimedes/planner/plan.schema.json`` (``archimedes.plan/2``). A plan is
 a chain of steps, each one operator with its moving and base parts, its approach (a unit
 vector in the design frame), the assembly's orientation, the fixture and weld surfaces
 it uses and the rules that chose it; plus the DAG of which steps may run at the same
@@ -19,7 +19,7 @@ import numpy as np
 from ..errors import InputError
 from ..transforms import rotation_between
 
-SCHEMA_ID = "archimedes.plan/1"
+SCHEMA_ID = "archimedes.plan/2"
 NAMES = {"+z": "upright", "-z": "inverted", "+x": "x up", "-x": "-x up", "+y": "y up", "-y": "-y up"}
 UPS = {"+z": (0.0, 0.0, 1.0), "-z": (0.0, 0.0, -1.0), "+x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0),
        "+y": (0.0, 1.0, 0.0), "-y": (0.0, -1.0, 0.0)}
@@ -35,6 +35,10 @@ def validate(plan: dict, where: str = "plan") -> None:
     """Raise :class:`InputError` naming the first place where ``plan`` breaks the schema."""
     import jsonschema
 
+    other = plan.get("schema") if isinstance(plan, dict) else None
+    if isinstance(other, str) and other.startswith("archimedes.plan/") and other != SCHEMA_ID:
+        raise InputError(f"a plan of schema {other}, from another version of archimedes (this one reads "
+                         f"{SCHEMA_ID}): plan the assembly again", where)
     errors = sorted(jsonschema.Draft202012Validator(schema()).iter_errors(plan), key=lambda e: list(e.path))
     if errors:
         e = errors[0]
@@ -137,13 +141,15 @@ def estimate_ops(asm, steps: list[dict]) -> list[dict]:
 
 # --- the plan -------------------------------------------------------------------------
 
-def _explanations(evaluation, first: int, last: int) -> list[str]:
-    lines = []
+def _explanations(evaluation, first: int, last: int) -> tuple[list[str], list[str]]:
+    """The rules that chose a step's operator: in sentences, and with their raw facts."""
+    words, facts = [], []
     for s in evaluation.steps[first:last + 1]:
         for f in s.firings:
             if f.effects and not f.rule.startswith("reorder"):
-                lines.append(f"{f.rule}: {f.summary} [{'; '.join(f.facts)}]")
-    return lines
+                words.append(f.sentence())
+                facts.append(f"{f.rule}: [{'; '.join(f.facts)}]")
+    return words, facts
 
 
 def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
@@ -192,6 +198,7 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, fixture_file
         weld = None
         if op["kind"] == "weld":
             weld = {"name": op["weld"], "surfaces": [list(p) for p in op["surfaces"]]}
+        words, facts = _explanations(ev, op["first_step"], op["last_step"])
         steps.append({
             "index": i,
             "operator": op["kind"],
@@ -202,10 +209,11 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, fixture_file
             "fixture": fixture,
             "weld": weld,
             "subassembly": subassembly,
-            "explanation": _explanations(ev, op["first_step"], op["last_step"]),
+            "explanation": words,
+            "facts": facts,
             "_items": items,
         })
-    parallel = step_dag(items_order, steps)
+    precedence = step_dag(items_order, steps)
     for s in steps:
         del s["_items"]
     cost = plan_cost(asm, ev.operators, outcome.orientation, outcome.fixtures, params)
@@ -217,7 +225,7 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, fixture_file
         "units": "mm",
         "orientation": orient,
         "steps": steps,
-        "parallel": parallel,
+        "precedence": precedence,
         "subassemblies": {"name": asm.name, "parts": list(asm.names), "children": []},
         "fixtures": [f.to_data(fixture_files.get(f.name)) for f in outcome.fixtures],
         "cost": cost,

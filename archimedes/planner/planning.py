@@ -156,15 +156,15 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     }
     steps.append(join)
     n_base = len(base_plan["steps"])
-    parallel = [list(e) for e in base_plan["parallel"]]
-    parallel += [[i + n_base, j + n_base] for i, j in moving_plan["parallel"]]
-    parallel += [[n_base - 1, join["index"]], [len(steps) - 2, join["index"]]]
+    precedence = [list(e) for e in base_plan["precedence"]]
+    precedence += [[i + n_base, j + n_base] for i, j in moving_plan["precedence"]]
+    precedence += [[n_base - 1, join["index"]], [len(steps) - 2, join["index"]]]
     inversions = base_plan["cost"]["inversions"] + moving_plan["cost"]["inversions"] + (0 if up == "+z" else 1)
     cost = plan_cost(asm, [step_operator(s) for s in steps], "+z", fixtures, params, inversions=inversions)
     cost.pop("tools")
     return {"plan": {
         "schema": base_plan["schema"], "assembly": asm.name, "source": asm.source, "units": "mm",
-        "orientation": join_orientation, "steps": steps, "parallel": sorted(parallel),
+        "orientation": join_orientation, "steps": steps, "precedence": sorted(precedence),
         "subassemblies": {"name": asm.name, "parts": list(asm.names), "children": [
             dict(base_plan["subassemblies"], orientation=join_orientation),
             moving_plan["subassemblies"]]},

@@ -116,14 +116,15 @@ class Runner:
                 bad.append((p, err, ang))
         step.end_s = self.cell.time
         self.steps.append(step)
-        for hook in self.on_step_end:
-            hook(self, step)
         if bad:
             p, err, ang = max(bad, key=lambda b: b[1] + b[2] / 4)
             step.status = "failed"
             step.reason = (f"{p} ends {err:.2f} mm and {ang:.1f} deg from its design pose "
                            f"(tolerance {self.tol_mm:g} mm, {self.tol_deg:g} deg)"
                            + (f"; {len(bad) - 1} more part(s) out" if len(bad) > 1 else ""))
+        for hook in self.on_step_end:       # the key frame and the progress line see the verdict
+            hook(self, step)
+        if bad:
             raise StepFailed(step.index, step.reason)
 
     def angle_error(self, part, got, want) -> tuple[float, float | None]:

@@ -73,16 +73,18 @@ class Recorder:
         return _caption(frame, caption)
 
     # --- writing ----------------------------------------------------------------------
-    def write(self, out_dir: Path, gif: Path | None) -> list[str]:
+    def write(self, out_dir: Path, gif: Path | None, keys: bool = True, animation: bool = True) -> list[str]:
+        """Write the key frames (``step_NN.png``) and the animation (``gif``, or
+        ``assembly.gif`` in ``out_dir``); returns the files written."""
         from PIL import Image
 
         out_dir = Path(out_dir)
         files = []
-        for index, status, img in self.keys:
+        for index, status, img in self.keys if keys else ():
             path = out_dir / f"step_{index:02d}.png"
             atomic_write(path, _png(img))
             files.append(str(path))
-        if self.frames:
+        if self.frames and animation:
             path = Path(gif) if gif else out_dir / "assembly.gif"
             images = [Image.fromarray(f).quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
                       for f in self.frames]

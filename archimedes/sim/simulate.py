@@ -37,9 +37,15 @@ class Outcome:
 
 def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "sim",
              out_dir: Path | None = None, gif: Path | None = None, program_text: str | None = None,
-             fixtures: dict | None = None, frames: bool = True, cross_check: bool = True) -> Outcome:
+             fixtures: dict | None = None, frames: bool = True, cross_check: bool = True,
+             progress=None) -> Outcome:
     """Simulate ``plan``; ``program_text`` is the program to run (generated from the plan
-    when not given)."""
+    when not given).
+
+    ``frames`` writes the key frames and the animation into ``out_dir``; without it, a
+    ``gif`` path given still gets the animation (the key frames are left out).
+    ``progress(done, total, step)`` is called as each step ends (a
+    :class:`~archimedes.sim.execute.StepLog`)."""
     from ..compiler.compile import Compilation
     from ..compiler.skeleton import registry
 
@@ -62,8 +68,11 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
         cell = Cell(comp, Path(work), meshes)
         try:
             runner = Runner(cell, float(sim_cfg.get("tolerance_mm", 0.5)), float(sim_cfg.get("tolerance_deg", 2.0)))
+            if progress is not None:
+                total = len(plan["steps"])
+                runner.on_step_end.append(lambda r, step: progress(len(r.steps), total, step))
             recorder = None
-            if frames and out_dir is not None:
+            if (frames and out_dir is not None) or gif is not None:
                 from .record import Recorder
 
                 recorder = Recorder(cell, runner)
@@ -84,7 +93,7 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
                 log["toppling_cross_check"] = toppling_cross_check(plan, asm, modeler, params, runner)
             files = []
             if recorder is not None:
-                files = recorder.write(out_dir, gif)
+                files = recorder.write(out_dir, gif, keys=frames and out_dir is not None)
         finally:
             cell.close()
     verdict = _verdict(asm.name, program, runner, failure, log)

@@ -26,10 +26,12 @@ def _svg(width: float, height: float, body: list[str]) -> str:
     return "\n".join([head, '<rect width="100%" height="100%" fill="white"/>', *body, "</svg>"]) + "\n"
 
 
-def gantt_svg(rows: list[dict], title: str) -> str:
+def gantt_svg(rows: list[dict], title: str,
+              legend: str = "time (s); red: critical path, hatched: slack") -> str:
     """One bar a step from its earliest start, red on the critical path, with its slack
     hatched after it. ``rows`` carry step, operator, parts, duration_s, earliest_start,
-    earliest_finish, slack and critical."""
+    earliest_finish, slack and critical; a row with ``setup`` (a tool change, a turn of
+    the work) is drawn grey."""
     label_w, plot_w, row_h, top = 300.0, 640.0, 18.0, 48.0
     end = max((r["earliest_finish"] + max(r["slack"], 0.0) for r in rows), default=1.0) or 1.0
     scale = plot_w / end
@@ -49,12 +51,12 @@ def gantt_svg(rows: list[dict], title: str) -> str:
         body.append(f'<text x="{x:.1f}" y="{bottom + 14:.1f}" text-anchor="middle">{k * step:g}</text>')
         k += 1
     body.append(f'<text x="{x0 + plot_w / 2:.1f}" y="{bottom + 32:.1f}" text-anchor="middle">'
-                'time (s); red: critical path, hatched: slack</text>')
+                f'{escape(legend)}</text>')
     for i, r in enumerate(rows):
         y = top + i * row_h
         label = escape(f"{r['step']} {r['operator']} {r['parts'][:40]}")
         body.append(f'<text x="{label_w - 8:.1f}" y="{y + 13:.1f}" text-anchor="end">{label}</text>')
-        colour = CRITICAL if r["critical"] else NORMAL
+        colour = CRITICAL if r["critical"] else SLACK if r.get("setup") else NORMAL
         body.append(f'<rect x="{x0 + r["earliest_start"] * scale:.2f}" y="{y + 3:.1f}" '
                     f'width="{max(r["duration_s"] * scale, 0.5):.2f}" height="{row_h - 6:.1f}" fill="{colour}">'
                     f'<title>{label}: {r["duration_s"]:g} s from {r["earliest_start"]:g} s</title></rect>')
