@@ -175,8 +175,7 @@ def cmd_evaluate(args) -> int:
 
 def cmd_plan(args) -> int:
     from .errors import InputError
-    from .planner import plan_assembly, validate
-    from .planner.plan import write_plan
+    from .pipeline import plan_assembly
     from .planner.query import ask_terminal, parse_split, read_answers
 
     asm = _assembly(args.assembly)
@@ -189,84 +188,34 @@ def cmd_plan(args) -> int:
     ask = ask_terminal if args.interactive else None
     if args.out and not str(args.out).endswith((".yaml", ".yml", ".json")):
         raise InputError("the plan is written as .yaml or .json", args.out)
-    result = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
-                           discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
+    plan = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
+                         discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
     if args.out:
-        plan = write_plan(result, args.out)
-    else:
-        plan = result["plan"]
-        validate(plan)
+        plan = plan.write(args.out)
     print(format_plan(plan, args.explain))
     if args.out:
-        print(f"wrote {args.out}" + "".join(f", {f['stl']}" for f in plan["fixtures"] if f.get("stl")))
+        print(f"wrote {args.out}" + "".join(f", {f.stl}" for f in plan.fixtures if f.stl))
     return 0
 
 
-def format_plan(plan: dict, explain: str | None = None) -> str:
-    """The plan as text; ``explain`` adds each step's rules, as ``"words"`` or ``"facts"``."""
-    from .relations import direction_name
-
-    lines = [f"{plan['assembly']}: {len(plan['steps'])} steps, {plan['orientation']['name']}"]
-    for s in plan["steps"]:
-        d = direction_name(s["direction"]) if s["direction"] else ""
-        what = ", ".join(s["moving"]) if s["moving"] else "+".join(s["base"])
-        onto = f" into/onto {', '.join(s['base'])}" if s["moving"] and s["base"] else ""
-        extra = f"  [{s['orientation']['name']}" + (f", fixture {s['fixture']}" if s["fixture"] else "") + "]"
-        lines.append(f"  {s['index']:>3} {s['operator']:<13} {what}{onto} {d}{extra}")
-        if explain:
-            lines += [f"        - {e}" for e in s.get("facts", []) if explain == "facts"]
-            lines += [f"        - {e}" for e in s["explanation"] if explain != "facts"]
-    c = plan["cost"]
-    lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s for one robot (estimated), "
-                 f"{c['tool_changes']} tool changes, "
-                 f"{c['inversions']} inversions, {c['fixtures']} fixtures, {c['regrasps']} regrasps")
-    srch = plan.get("search", {})
-    if srch.get("first_feasible_cost") is not None:
-        lines.append(f"search: {srch['nodes']} steps tried, {srch['solutions']} complete plans; first "
-                     f"feasible cost {srch['first_feasible_cost']:g}, best {srch['best_cost']:g} "
-                     f"({srch['improvement']:g} better)")
-    for f in plan["fixtures"]:
-        lines.append(f"fixture {f['name']} ({f['kind']}): pockets {f['pockets'] or '-'}, holds {f['holds'] or '-'}")
-    if explain and plan.get("explanation"):
-        lines.append("why this order and these fixtures:")
-        lines += [f"  - {e}" for e in plan["explanation"]]
-    return "\n".join(lines)
+def format_plan(plan, explain: str | None = None) -> str:
+    return plan.text(explain)
 
 
-def _read_plan(path: str) -> dict:
-    from pathlib import Path
+def _read_plan(path: str):
+    from .planner.plan import Plan
 
-    from .errors import InputError
-    from .model.yamlio import read_yaml
-    from .planner import validate
-
-    p = Path(path)
-    if p.suffix.lower() == ".json":
-        try:
-            plan = json.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError:
-            raise InputError("plan file not found", path) from None
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not JSON: {exc.msg} at line {exc.lineno}", path) from None
-    else:
-        plan = read_yaml(p)
-    if not isinstance(plan, dict):
-        raise InputError("a plan is a mapping", path)
-    validate(json.loads(json.dumps(plan)), path)
-    return plan
+    return Plan.read(path)
 
 
 def _compile(plan, asm, args, out_dir, targets):
-    from .compiler.compile import compile_plan
-    from .compiler.workcell import load_workcell
-    from .modeler import ManifoldModeler
+    from .pipeline import compile_plan
 
     _, _, params = _rules_setup(args)
-    return compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(args.workcell), params, targets,
-                        out_dir, args.targets or ())
+    return compile_plan(plan, asm, args.workcell, targets, out_dir, params, extra_target_dirs=args.targets or ())
 
 
-def _plan_assembly(plan: dict, plan_path, given: str | None):
+def _plan_assembly(plan, plan_path, given: str | None):
     """The assembly a plan was made for: ``given``, else the plan's source file (or one
     of that name beside the plan), else the library entry of the plan's name."""
     from pathlib import Path
@@ -274,11 +223,11 @@ def _plan_assembly(plan: dict, plan_path, given: str | None):
     from .errors import InputError
     from .model import load_assembly
 
-    source = Path(plan.get("source", ""))
+    source = Path(plan.source)
     if not source.is_file():
         source = Path(plan_path).parent / source.name if source.name else source
     try:
-        return load_assembly(given or (source if source.is_file() else plan["assembly"]))
+        return load_assembly(given or (source if source.is_file() else plan.assembly))
     except InputError as exc:
         raise InputError(f"cannot find the plan's assembly ({exc.message}); give --assembly", str(plan_path)) from None
 
@@ -287,17 +236,16 @@ def cmd_compile(args) -> int:
     plan = _read_plan(args.plan)
     asm = _plan_assembly(plan, args.plan, args.assembly)
     targets = [t for x in args.target for t in x.split(",") if t]
-    result = _compile(plan, asm, args, args.out, targets)
-    for name, files in result["targets"].items():
+    program = _compile(plan, asm, args, args.out, targets)
+    for name, files in program.files.items():
         print(f"{name}: " + ", ".join(files))
-    print("layout: " + ", ".join(result["layout"]))
+    print(f"layout: {Path(args.out) / 'layout.json'}, {Path(args.out) / 'layout.svg'}")
     return 0
 
 
 def cmd_run(args) -> int:
-    """The main job: model -> relations -> plan -> every target."""
-    from pathlib import Path
-
+    """The main job: model -> relations -> plan -> every target -> the simulated cell,
+    each stage computed once."""
     from .compiler.skeleton import registry
     from .compiler.workcell import load_workcell
     from .fileio import atomic_write
@@ -308,40 +256,35 @@ def cmd_run(args) -> int:
     cell = load_workcell(args.workcell)             # a bad workcell stops the run before any output
     out = Path(args.out)
     targets = sorted(registry(args.targets or ()))
-    plan, compiled, _ = plan_and_compile(asm, out, params, dirs, disabled, args.budget, targets, cell,
-                                         args.targets or ())
-    summary = {"assembly": asm.name, "steps": len(plan["steps"]), "cost": plan["cost"],
-               "fixtures": [f["name"] for f in plan["fixtures"]],
-               "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in compiled["targets"].items()},
+    plan, program = plan_and_compile(asm, out, params, dirs, disabled, args.budget, targets, cell,
+                                     args.targets or ())
+    summary = {"assembly": asm.name, "steps": len(plan.steps), "cost": plan.cost,
+               "fixtures": [f.name for f in plan.fixtures],
+               "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in program.files.items()},
                "simulation": "not run (--no-simulate)"}
     print(format_plan(plan))
-    for name, files in compiled["targets"].items():
+    for name, files in program.files.items():
         print(f"{name}: " + ", ".join(str(Path(f).relative_to(out)) for f in files))
     status = 0
     if not args.no_simulate and "sim" in targets:
-        outcome = _simulate(plan, asm, args, out, "sim", out / "sim", None,
-                            (out / f"{asm.name}.sim").read_text(encoding="utf-8"))
-        summary["simulation"] = outcome.verdict
-        summary["simulation_ok"] = outcome.ok
-        print(outcome.verdict)
-        status = 0 if outcome.ok else 4
+        result = _simulate(program, args, "sim", out / "sim", None)
+        summary["simulation"] = result.verdict
+        summary["simulation_ok"] = result.ok
+        print(result.verdict)
+        status = 0 if result.ok else 4
     atomic_write(out / "summary.json", json.dumps(summary, indent=2, sort_keys=True) + "\n")
     print(f"wrote {out}/ (plan.yaml, layout.svg, summary.json, the programs"
           + (", sim/)" if "simulation_ok" in summary else ")"))
     return status
 
 
-def _simulate(plan, asm, args, plan_dir, program, out_dir, gif, text):
-    from .compiler.workcell import load_workcell
-    from .modeler import ManifoldModeler
-    from .sim.simulate import fixture_meshes, simulate
+def _simulate(program, args, target, out_dir, gif):
+    from .pipeline import simulate_program
 
-    _, _, params = _rules_setup(args)
-    print(f"simulating {len(plan['steps'])} steps in the pybullet cell ({program} program)",
+    print(f"simulating {len(program.plan.steps)} steps in the pybullet cell ({target} program)",
           file=sys.stderr, flush=True)
-    return simulate(plan, asm, ManifoldModeler(asm), load_workcell(args.workcell), params, program,
-                    out_dir, gif, text, fixture_meshes(plan, plan_dir), frames=not args.no_frames,
-                    progress=_step_progress)
+    return simulate_program(program, target, frames=not args.no_frames, out=out_dir, gif=gif,
+                            progress=_step_progress)
 
 
 def _step_progress(done: int, total: int, step) -> None:
@@ -353,9 +296,10 @@ def _step_progress(done: int, total: int, step) -> None:
 
 def cmd_simulate(args) -> int:
     """Run a plan's program in the pybullet cell; exit 4 when a step fails."""
-    from pathlib import Path
+    from dataclasses import replace
 
     from .errors import InputError
+    from .pipeline import compile_plan
 
     src = Path(args.plan)
     plan_file = src / "plan.yaml" if src.is_dir() else src
@@ -363,16 +307,19 @@ def cmd_simulate(args) -> int:
         raise InputError("no plan.yaml in this directory (give a run directory or a plan file)", str(src))
     plan = _read_plan(str(plan_file))
     asm = _plan_assembly(plan, plan_file, args.assembly)
+    _, _, params = _rules_setup(args)
+    # the compilation the programs were made with (the same layout, grasps and fits)
+    program = compile_plan(plan, asm, args.workcell, [args.program], params=params)
     ext = {"sim": "sim", "vplus": "v2"}[args.program]
     program_file = plan_file.parent / f"{asm.name}.{ext}"
-    text = program_file.read_text(encoding="utf-8") if program_file.is_file() else None
+    if program_file.is_file():                    # the program as written, which may have been edited
+        program = replace(program, texts={**program.texts, args.program: program_file.read_text(encoding="utf-8")})
     out = Path(args.out) if args.out else plan_file.parent / ("sim" if args.program == "sim" else f"sim-{args.program}")
-    outcome = _simulate(plan, asm, args, plan_file.parent, args.program, out,
-                        Path(args.gif) if args.gif else None, text)
-    print(outcome.verdict)
+    result = _simulate(program, args, args.program, out, Path(args.gif) if args.gif else None)
+    print(result.verdict)
     print(f"wrote {out}/ (" + ", ".join(str(Path(f).relative_to(out)) if Path(f).is_relative_to(out) else f
-                                        for f in _summarised(outcome.files)) + ")")
-    return 0 if outcome.ok else 4
+                                        for f in _summarised(result.files)) + ")")
+    return 0 if result.ok else 4
 
 
 def _summarised(files: list[str]) -> list[str]:

@@ -1,30 +1,129 @@
-"""The main job's first half, shared by ``run``, ``batch`` and ``bench``: plan the
-assembly, write the plan and its fixtures, and compile the plan for targets.
+"""The pipeline as four calls, one a stage, above the stages (as the command line is), so
+that none of them reaches back up to call another:
 
-It stands above the stages (as the command line does), so that none of them reaches
-back up the pipeline to call another.
+    asm = load_assembly("pattern_wheel")            # stage 1: the model
+    plan = plan_assembly(asm)                        # stages 2-4: relations, rules, planner
+    program = compile_plan(plan, asm)                # stage 5: every target's program
+    result = simulate_program(program)               # stage 6: the pybullet cell
+    result.ok
+
+``archimedes`` exports these. The command line, the batch and the bench call them too.
+The simulator never runs the rules: the toppling cross-check (the rules' verdict on each
+simulated state beside the physics') is done here, with the simulator's states.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
+from .model import load_assembly
 from .timing import StageClock, stage_of
+
+__all__ = ["Program", "SimulationResult", "compile_plan", "load_assembly", "plan_and_compile", "plan_assembly",
+           "simulate_program"]
+
+
+@dataclass(frozen=True)
+class Program:
+    """A compiled plan: each target's program text (``texts``: target -> text; the
+    ``pert`` target writes files only), the workspace layout, grasps, vision fits and
+    locations the programs use (``layout``, as ``layout.json`` holds them), and what the
+    simulator needs to execute them (the compilation, the assembly and its modeler, the
+    workcell and the parameters)."""
+
+    plan: object
+    texts: dict[str, str]
+    layout: dict
+    files: dict[str, list[str]] = field(default_factory=dict)
+    compilation: object = field(default=None, repr=False, compare=False)
+    assembly: object = field(default=None, repr=False, compare=False)
+    modeler: object = field(default=None, repr=False, compare=False)
+    workcell: object = field(default=None, repr=False, compare=False)
+    params: dict = field(default_factory=dict, repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """The simulation's judgement: ``ok``, the one-line ``verdict``, each step's
+    verdict (``steps``: ``{"step", "operator", "items", "status", "reason", ...}``), the
+    whole log (``log``, as ``log.json`` holds it) and the files written."""
+
+    ok: bool
+    verdict: str
+    steps: list[dict]
+    log: dict
+    files: list[str]
+
+
+def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), budget: int | None = None,
+                  clock: StageClock | None = None, **options):
+    """Stages 2 to 4: the relations, the rules and the planner. Returns the
+    :class:`~archimedes.planner.plan.Plan`; ``options`` as
+    :func:`archimedes.planner.planning.plan_assembly` takes them (``split``, ``ask``,
+    ``discovery``, ``open_modeler``)."""
+    from .planner.planning import plan_assembly as plan
+
+    return plan(asm, params, rule_dirs, disabled, budget, clock=clock, **options)
+
+
+def compile_plan(plan, asm, workcell=None, targets=None, out=None, params: dict | None = None, modeler=None,
+                 extra_target_dirs=()) -> Program:
+    """Stage 5: compile ``plan`` for ``targets`` (default: every registered target)
+    on ``workcell`` (default ``knowledge_base/workcell.yaml``). The programs are written
+    into ``out`` when given (the plan is not: ``plan.write``), else into a scratch folder
+    that is removed."""
+    import tempfile
+
+    from .compiler.compile import compile_plan as compile_
+    from .compiler.skeleton import registry
+    from .compiler.workcell import load_workcell
+    from .expert.evaluate import load_params
+    from .modeler import ManifoldModeler
+
+    params = params or load_params()
+    cell = workcell if workcell is not None and not isinstance(workcell, (str, Path)) else load_workcell(workcell)
+    modeler = modeler or ManifoldModeler(asm)
+    targets = sorted(registry(extra_target_dirs)) if targets is None else list(targets)
+    with tempfile.TemporaryDirectory(prefix="archimedes-compile-") as scratch:
+        folder = Path(out) if out is not None else Path(scratch)
+        result = compile_(plan, asm, modeler, cell, params, targets, folder, extra_target_dirs)
+        texts = {name: Path(files[0]).read_text(encoding="utf-8") for name, files in result["targets"].items()
+                 if name != "pert"}
+        layout = _read_json(result["layout"][0])
+    files = result["targets"] if out is not None else {}
+    return Program(plan, texts, layout, files, result["compilation"], asm, modeler, cell, params)
+
+
+def simulate_program(program: Program, target: str = "sim", frames: bool = True, out=None, gif=None,
+                     progress=None) -> SimulationResult:
+    """Stage 6: run the program of ``target`` (``sim`` or ``vplus``) in the pybullet
+    cell and judge every step against the design poses. ``out`` receives ``log.json``
+    and, with ``frames``, the key frames and the animation (or ``gif``)."""
+    from .sim.simulate import simulate, write_log
+
+    plan, asm = program.plan, program.assembly
+    outcome = simulate(plan, asm, program.modeler, program.workcell, program.params, target,
+                       Path(out) if out is not None else None, Path(gif) if gif is not None else None,
+                       program.texts.get(target), frames=frames and out is not None, progress=progress,
+                       compilation=program.compilation)
+    outcome.log["toppling_cross_check"] = toppling_cross_check(plan, asm, program.modeler, program.params,
+                                                               outcome.log["steps"])
+    if out is not None:
+        write_log(outcome, Path(out))
+    steps = [{k: v for k, v in s.items() if k not in ("actions", "poses")} for s in outcome.log["steps"]]
+    return SimulationResult(outcome.ok, outcome.verdict, steps, outcome.log, outcome.files)
 
 
 def plan_and_compile(asm, out, params: dict, rule_dirs=(), disabled=(), budget: int | None = None,
                      targets=(), cell=None, extra_target_dirs=(), clock: StageClock | None = None):
-    """Plan ``asm`` into ``out/plan.yaml`` and compile it for ``targets`` into ``out``.
-
-    Returns ``(plan, compiled, modeler)``: the plan data, the compiler's summary (``None``
-    without targets) and the assembly's modeler, for what comes next (the simulation).
-    ``clock`` times the stages "relations", "plan" and "compile".
-    """
-    from .compiler.compile import compile_plan
-    from .compiler.workcell import load_workcell
+    """The main job's first half, for ``run``, ``batch`` and ``bench``: plan ``asm`` into
+    ``out/plan.yaml`` and compile it for ``targets`` into ``out``. Returns ``(plan,
+    program)`` (``program`` is ``None`` without targets). ``clock`` times the stages
+    "relations", "plan" and "compile"."""
     from .modeler import ManifoldModeler
-    from .planner import plan_assembly
-    from .planner.plan import write_plan
 
     modelers = {}
 
@@ -32,11 +131,54 @@ def plan_and_compile(asm, out, params: dict, rule_dirs=(), disabled=(), budget: 
         modelers[a.name] = ManifoldModeler(a)
         return modelers[a.name]
 
-    plan = write_plan(plan_assembly(asm, params, rule_dirs, disabled, budget, open_modeler=open_modeler,
-                                    clock=clock), Path(out) / "plan.yaml")
-    compiled = None
+    plan = plan_assembly(asm, params, rule_dirs, disabled, budget, clock=clock, open_modeler=open_modeler)
+    plan = plan.write(Path(out) / "plan.yaml")
+    program = None
     if targets:
         with stage_of(clock)("compile"):
-            compiled = compile_plan(plan, asm, modelers[asm.name], cell or load_workcell(), params, targets,
-                                    out, extra_target_dirs)
-    return plan, compiled, modelers[asm.name]
+            program = compile_plan(plan, asm, cell, targets, out, params, modelers[asm.name], extra_target_dirs)
+    return plan, program
+
+
+def toppling_cross_check(plan, asm, modeler, params, steps: list[dict]) -> dict:
+    """Compare the toppling rules' verdict on each simulated state (``steps``, the
+    simulation log's) with the physics: whether a part toppled or fell while settling."""
+    from .expert.evaluate import ORIENTATIONS, Evaluator
+    from .planner.fixtures import FixtureDesign
+    from .relations import analyze
+
+    sequence = []
+    for s in plan.steps:
+        if s.operator == "weld":
+            sequence.append(f"weld:{s.weld.name}")
+        elif s.operator != "join":
+            sequence += [p for p in s.moving if p not in sequence]
+    up = plan.steps[0].orientation.up if plan.steps else (0.0, 0.0, 1.0)
+    orientation = next((k for k, v in ORIENTATIONS.items() if np.allclose(v, up)), "+z")
+    fixtures = [FixtureDesign(f.name, f.kind, f.up, dict(f.pockets), f.holds) for f in plan.fixtures]
+    ev = Evaluator(asm, analyze(asm, modeler), modeler, params, fixtures=fixtures)
+    result = ev.evaluate(sequence, orientation, stop_at_failure=False)
+    toppled_by_rule = {}
+    for r in result.steps:
+        for inf in r.infeasible:
+            if inf["kind"] in ("toppling", "unsupported"):      # the toppling module's verdicts
+                toppled_by_rule[r.item] = inf["reason"]
+    by_index = {s.index + 1: s for s in plan.steps}
+    rows, disagree = [], []
+    for log in steps:
+        rule_unstable = [p for p in by_index[log["step"]].items if p in toppled_by_rule]
+        fell = dict(sorted(log["moved_while_settling"].items()))
+        kinds = set(fell.values())
+        row = {"step": log["step"], "rule": "unstable" if rule_unstable else "stable",
+               "physics": "toppled" if "toppled" in kinds else "fell" if kinds else "stood", "moved": fell,
+               "rule_reason": "; ".join(toppled_by_rule[p] for p in rule_unstable)}
+        if bool(rule_unstable) != bool(fell):
+            disagree.append(row)
+        rows.append(row)
+    return {"steps": rows, "disagreements": disagree}
+
+
+def _read_json(path) -> dict:
+    import json
+
+    return json.loads(Path(path).read_text(encoding="utf-8"))

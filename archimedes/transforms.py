@@ -9,6 +9,16 @@ from __future__ import annotations
 import numpy as np
 
 
+AXIS_NAMES = {(0.0, 0.0, 1.0): "+z", (0.0, 0.0, -1.0): "-z", (1.0, 0.0, 0.0): "+x",
+              (-1.0, 0.0, 0.0): "-x", (0.0, 1.0, 0.0): "+y", (0.0, -1.0, 0.0): "-y"}
+
+
+def direction_name(d) -> str:
+    """``+z``, ``-x``, ... for axis directions (design frame), else the vector."""
+    key = tuple(round(float(x), 9) + 0.0 for x in d)
+    return AXIS_NAMES.get(key, "(" + ", ".join(f"{x:.3f}" for x in d) + ")")
+
+
 def cross(a, b) -> np.ndarray:
     """``np.cross`` over the last axis of 3-vectors, broadcasting, without its axis
     bookkeeping (about 2.5 times faster; the same bits)."""

@@ -9,14 +9,7 @@ Rule files import these with ``from archimedes.knowledge_base.facts import *``.
 """
 
 from archimedes.experta_compat import Fact, Field
-
-def _dir(v) -> str:
-    """A design-frame unit vector in words: ``-z``, or its components."""
-    for k, axis in enumerate("xyz"):
-        if abs(abs(v[k]) - 1.0) < 1e-6:
-            return ("+" if v[k] > 0 else "-") + axis
-    return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
-
+from archimedes.transforms import direction_name as _dir
 
 def _and(names) -> str:
     names = [str(n) for n in names]
@@ -183,7 +176,9 @@ class WeldVisibility(Fact):
     blockers = Field(tuple, default=())
 
     def sentence(self) -> str:
-        return f"the laser " + ("can" if self['visible'] else "cannot") + f" see every spot of weld {self['weld']}" + (f" ({_and(self['blockers'])} in the way)" if self.get('blockers') else "")
+        seen = "can" if self["visible"] else "cannot"
+        blockers = f" ({_and(self['blockers'])} in the way)" if self.get("blockers") else ""
+        return f"the laser {seen} see every spot of weld {self['weld']}{blockers}"
 
 
 

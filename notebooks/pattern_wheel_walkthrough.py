@@ -92,12 +92,11 @@ print("\n".join(ev.explain()[-6:]))
 # result.
 
 # %%
-from archimedes.cli import format_plan
-from archimedes.planner import plan_assembly
-from archimedes.planner.plan import write_plan
+import archimedes
 
-plan = write_plan(plan_assembly(asm), work / "plan.yaml")
-print(format_plan(plan))
+plan = archimedes.plan_assembly(asm)
+plan.write(work / "plan.yaml")                   # and the nest plate's STL beside it
+print(plan.text())
 
 # %% [markdown]
 # ## Compiled: Adept V+, and the PERT chart
@@ -106,21 +105,14 @@ print(format_plan(plan))
 # layout, the grasp planner's grasps and the vision fits.
 
 # %%
-from archimedes.compiler.compile import compile_plan
-from archimedes.compiler.skeleton import registry
-from archimedes.compiler.workcell import load_workcell
-from archimedes.expert import load_params
-
-params = load_params()
-cell = load_workcell()
-compiled = compile_plan(plan, asm, modeler, cell, params, sorted(registry()), work)
-vplus = (work / "pattern_wheel.v2").read_text().splitlines()
+program = archimedes.compile_plan(plan, asm, out=work)   # every target; the files into work/
+vplus = program.texts["vplus"].splitlines()
 print("\n".join(vplus[:40]))
 print(f"... {len(vplus)} lines in all")
 
 # %%
-gantt = next(Path(f) for f in compiled["targets"]["pert"] if f.endswith("gantt.svg"))
-display(SVG(filename=str(gantt)))
+display(SVG(filename=str(work / "pert" / "gantt.svg")))     # the precedence schedule
+display(SVG(filename=str(work / "pert" / "robot.svg")))     # what one robot does
 
 # %% [markdown]
 # ## The simulated cell
@@ -129,12 +121,11 @@ display(SVG(filename=str(gantt)))
 # checked against its design pose. The frames are the cell at the end of some steps.
 
 # %%
-from archimedes.sim.simulate import fixture_meshes, simulate
-
-outcome = simulate(plan, asm, modeler, cell, params, "sim", work / "sim", None,
-                   (work / "pattern_wheel.sim").read_text(), fixture_meshes(plan, work))
-print(outcome.verdict)
-assert outcome.ok
+result = archimedes.simulate_program(program, out=work / "sim")
+print(result.verdict)
+for s in result.steps:
+    print(f"  step {s['step']}: {s['operator']} {s['items']}: {s['status']}")
+assert result.ok
 frames = sorted((work / "sim").glob("step_*.png"))
 for f in frames[:: max(1, len(frames) // 3)]:
     display(Image(filename=str(f), width=360))

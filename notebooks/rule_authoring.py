@@ -23,17 +23,15 @@
 import textwrap
 from pathlib import Path
 
-from archimedes.cli import format_plan
-from archimedes.model import load_assembly
-from archimedes.planner import plan_assembly
+import archimedes
 
-asm = load_assembly("pattern_wheel")
-before = plan_assembly(asm)["plan"]
-print(format_plan(before))
+asm = archimedes.load_assembly("pattern_wheel")
+before = archimedes.plan_assembly(asm)
+print(before.text())
 
 
 def order(plan):
-    return [s["weld"]["name"] if s["weld"] else "+".join(s["moving"]) for s in plan["steps"]]
+    return [s.weld.name if s.weld else "+".join(s.moving) for s in plan.steps]
 
 
 print(order(before))
@@ -78,8 +76,8 @@ print((rules / "shop.py").read_text())
 # first. The explanation names the rule.
 
 # %%
-after = plan_assembly(asm, rule_dirs=[str(rules)])["plan"]
-print(format_plan(after, explain=False))
+after = archimedes.plan_assembly(asm, rule_dirs=[str(rules)])
+print(after.text())
 print(order(after))
 cogs = "cog_1+cog_2+cog_3+cog_4"
 assert order(before).index(cogs) < order(before).index("disk_weld")

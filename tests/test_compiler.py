@@ -1,6 +1,7 @@
 """Compiler cores: the SCARA's reach, the precomputed vision fit, the PERT schedule."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -71,7 +72,7 @@ def test_pert_critical_path_and_slack_by_hand():
     assert s.latest_start == {0: 0.0, 1: 5.0, 2: 3.0, 3: 7.0}
     assert [s.slack(t) for t in range(4)] == [0.0, 2.0, 0.0, 0.0]
     assert s.critical_path == [0, 2, 3]
-    needed = parts_needed_by([{"index": 1, "moving": ["pin"]}, {"index": 2, "moving": ["cog"]}], s)
+    needed = parts_needed_by([SimpleNamespace(index=1, moving=("pin",)), SimpleNamespace(index=2, moving=("cog",))], s)
     assert needed == {"pin": 5.0, "cog": 3.0}
 
 
@@ -109,7 +110,7 @@ ACTIONS = ["header", "locations", "begin", "end", "place", "insert", "onsert", "
 def compiled(tmp_path_factory):
     asm = load_assembly("pattern_wheel")
     params = load_params()
-    plan = plan_assembly(asm, params, budget=20)["plan"]
+    plan = plan_assembly(asm, params, budget=20)
     out = tmp_path_factory.mktemp("wheel")
     result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params,
                           ["vplus", "rapid", "sim", "pert"], out)
@@ -162,8 +163,8 @@ def test_the_v_plus_program_reads_like_a_programmers(compiled):
     lines = text.splitlines()
     assert lines[0] == ".PROGRAM pattern_wheel()"
     assert "assembly pattern_wheel" in lines[1] and "archimedes.plan/2" in lines[1]
-    for s in plan["steps"]:
-        assert f"; --- step {s['index'] + 1}: {s['operator']}" in text
+    for s in plan.steps:
+        assert f"; --- step {s.index + 1}: {s.operator}" in text
     # every location set is used by a motion, and nothing is repeated idly
     _, locs = check_vplus(text)
     for name in locs:
@@ -177,7 +178,7 @@ def test_pert_outputs_agree_with_the_plan(compiled):
     _, plan, out, _ = compiled
     data = _json.loads((out / "pert" / "schedule.json").read_text())
     rows = {r["step"]: r for r in data["steps"]}
-    for u, v in plan["precedence"]:
+    for u, v in plan.precedence:
         assert rows[v]["earliest_start"] >= rows[u]["earliest_finish"] - 1e-9
     path = data["critical_path"]
     assert sum(rows[i]["duration_s"] for i in path) == pytest.approx(data["makespan_s"])
@@ -193,16 +194,16 @@ def test_pert_outputs_agree_with_the_plan(compiled):
     assert sum(e.get("fill") == "#c0392b" for e in bars) == len(path)
     # one robot: the plan's order with its tool changes, as long as the plan's makespan
     robot = data["one_robot"]
-    assert [t["step"] for t in robot["tasks"] if t["step"] != ""] == [s["index"] for s in plan["steps"]]
+    assert [t["step"] for t in robot["tasks"] if t["step"] != ""] == [s.index for s in plan.steps]
     changes = [t for t in robot["tasks"] if t["operator"] == "tool change"]
-    assert len(changes) == plan["cost"]["tool_changes"]
-    assert robot["makespan_s"] == pytest.approx(plan["cost"]["makespan_s"])
+    assert len(changes) == plan.cost["tool_changes"]
+    assert robot["makespan_s"] == pytest.approx(plan.cost["makespan_s"])
     assert robot["makespan_s"] > data["makespan_s"]         # one robot is slower than the precedence allows
     assert all(b["earliest_start"] == pytest.approx(a["earliest_finish"])
                for a, b in zip(robot["tasks"], robot["tasks"][1:]))      # never two things at once
     network = ET.parse(out / "pert" / "pert.svg").getroot()
     assert len(list(network.iter(f"{ns}circle"))) == len(rows)
-    assert len([e for e in network.iter(f"{ns}line") if e.get("marker-end")]) == len(plan["precedence"])
+    assert len([e for e in network.iter(f"{ns}line") if e.get("marker-end")]) == len(plan.precedence)
 
 
 def test_the_layout_keeps_slots_apart_and_in_the_tray(compiled):
@@ -306,7 +307,7 @@ def test_compile_and_run_commands(run_cli, tmp_path):
 def test_a_second_subassembly_is_built_where_the_first_freed_the_tray(tmp_path):
     asm = load_assembly("two_handed")
     params = load_params()
-    plan = plan_assembly(asm, params, budget=5)["plan"]
+    plan = plan_assembly(asm, params, budget=5)
     result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params, ["vplus"], tmp_path)
     comp = result["compilation"]
     _, locs = check_vplus((tmp_path / "two_handed.v2").read_text())
@@ -356,7 +357,7 @@ def test_identical_parts_share_one_vision_fit(tmp_path):
 
     asm = pin_stack(4)
     params = load_params()
-    plan = plan_assembly(asm, params, budget=0)["plan"]
+    plan = plan_assembly(asm, params, budget=0)
     result = compile_plan(plan, asm, ManifoldModeler(asm), load_workcell(), params, ["vplus", "sim"], tmp_path)
     assert set(result["compilation"].fits) == {"disk_1", "disk_2", "disk_3", "disk_4"}
     vplus = (tmp_path / "pin_stack_4.v2").read_text()

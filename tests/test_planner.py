@@ -15,6 +15,7 @@ import pytest
 import trimesh
 
 from archimedes.model import library_names, load_assembly
+from archimedes.model.csg import arrays_to_manifold
 from archimedes.modeler import ManifoldModeler
 from archimedes.planner import PlanningError, plan_assembly, validate
 
@@ -67,7 +68,7 @@ def replay(asm, plan):
 
 def test_pattern_wheel_plan_honours_every_rule(wheel_plan):
     asm, result = wheel_plan
-    plan = result["plan"]
+    plan = result.to_data()
     validate(plan)
     replay(asm, plan)
     ops = [s["operator"] for s in plan["steps"]]
@@ -76,10 +77,10 @@ def test_pattern_wheel_plan_honours_every_rule(wheel_plan):
 
 def test_pattern_wheel_needs_a_nest_plate_and_gets_one(wheel_plan, tmp_path, run_cli):
     asm, result = wheel_plan
-    (nest,) = result["fixtures"]
-    assert nest.kind == "nest" and set(nest.pockets) == set(PINS)
-    assert all(d == pytest.approx(0.8 + 0.3) for d in nest.pockets.values())
-    solid = nest.solid()
+    (nest,) = result.fixtures
+    assert nest.kind == "nest" and set(dict(nest.pockets)) == set(PINS)
+    assert all(d == pytest.approx(0.8 + 0.3) for d in dict(nest.pockets).values())
+    solid = arrays_to_manifold(nest.vertices, nest.faces)
     for p in asm.names:                      # the fixture cuts into no part
         assert (solid ^ asm.parts[p].solid).volume() < 1e-3
     code, out, err = run_cli("plan", "pattern_wheel", "--budget", "20", "--out", tmp_path / "plan.yaml")
@@ -91,14 +92,14 @@ def test_pattern_wheel_needs_a_nest_plate_and_gets_one(wheel_plan, tmp_path, run
 
 def test_fixtures_cost_more_than_reorderings(wheel_plan):
     _, result = wheel_plan
-    cost = result["plan"]["cost"]
+    cost = result.cost
     assert cost["weights"]["weight_fixture"] > cost["weights"]["weight_inversion"]
     assert cost["total"] >= cost["makespan_s"] + cost["weights"]["weight_fixture"]
 
 
 def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
     _, result = wheel_plan
-    s = result["plan"]["search"]
+    s = result.search
     assert s["best_cost"] < s["first_feasible_cost"]
     assert s["improvement"] == pytest.approx(s["first_feasible_cost"] - s["best_cost"])
     # the weld moves after the cogs: one tool change fewer
@@ -108,7 +109,7 @@ def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
 
 def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):
     _, result = wheel_plan
-    plan = result["plan"]
+    plan = result.to_data()
     step = next(s for s in plan["steps"] if s["operator"] == "multi-insert")
     assert step["moving"] == PINS and step["base"] == ["base_disk", "top_disk"]
     assert step["direction"] == [0.0, 0.0, -1.0] and step["fixture"] == "nest_plate"
@@ -140,7 +141,7 @@ def test_plans_are_deterministic(tmp_path):
 
 def test_subassembly_case_by_automatic_discovery():
     asm = load_assembly("two_handed")
-    plan = plan_assembly(asm, budget=10)["plan"]
+    plan = plan_assembly(asm, budget=10).to_data()
     validate(plan)
     join = plan["steps"][-1]
     assert join["operator"] == "join"
@@ -230,7 +231,7 @@ def test_every_library_entry_plans_or_fails_with_a_named_reason(run_cli, tmp_pat
 def test_a_plan_that_breaks_the_schema_is_named(wheel_plan):
     from archimedes.errors import InputError
 
-    bad = json.loads(json.dumps(wheel_plan[1]["plan"]))
+    bad = wheel_plan[1].to_data()
     bad["steps"][0]["operator"] = "hammer"
     with pytest.raises(InputError, match="steps/0/operator"):
         validate(bad)

@@ -214,9 +214,9 @@ def _stages(job: dict, out: Path, clock, record: dict) -> None:
     record["parts"] = len(asm.parts)
     rules = [_key(d) for d in s["rules"]]
     cell = load_workcell(_key(s["workcell"])) if s["workcell"] else None
-    plan, _, _ = plan_and_compile(asm, out, params, rules, s["disabled"], s["budget"], s["targets"], cell,
-                                  clock=clock)
-    record.update(steps=len(plan["steps"]), cost=plan["cost"]["total"])
+    plan, _ = plan_and_compile(asm, out, params, rules, s["disabled"], s["budget"], s["targets"], cell,
+                               clock=clock)
+    record.update(steps=len(plan.steps), cost=plan.cost["total"])
 
 
 def _where(exc, job: dict) -> str:

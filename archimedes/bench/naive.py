@@ -31,7 +31,7 @@ def naive_plan(asm, rel, modeler, params, first_limit: int = 5000):
     steps judged)``."""
     from ..expert.evaluate import Evaluator
     from ..expert.sequences import item_order
-    from ..planner.plan import estimate_ops, plan_cost
+    from ..planner.cost import estimate_ops, plan_cost
     from ..relations.analysis import linear_extensions
 
     ev = Evaluator(asm, rel, modeler, params)

@@ -84,6 +84,7 @@ def _import_all(case: dict) -> None:
     load_rule_sets()
     if case.get("simulate"):
         from ..sim import simulate  # noqa: F401
+        from ..pipeline import simulate_program  # noqa: F401
         from ..viz.figures import pyplot
 
         pyplot()                              # the key frames' labels
@@ -99,19 +100,17 @@ def _pipeline(asm, clock, simulate: bool) -> None:
     params, cell = load_params(), load_workcell()
     with tempfile.TemporaryDirectory() as out:
         try:
-            plan, _, modeler = plan_and_compile(asm, out, params, targets=sorted(registry()), cell=cell,
-                                                clock=clock)
+            plan, program = plan_and_compile(asm, out, params, targets=sorted(registry()), cell=cell,
+                                             clock=clock)
         except PlanningError as exc:
             _emit({"outcome": "no plan", "reason": exc.message[:200]})
             return
         if simulate:
-            from ..sim.simulate import fixture_meshes, simulate as run_sim
+            from ..pipeline import simulate_program
 
-            text = open(f"{out}/{asm.name}.sim", encoding="utf-8").read()
             with clock("simulate"):
-                run_sim(plan, asm, modeler, cell, params, "sim", f"{out}/sim", None, text,
-                        fixture_meshes(plan, out), frames=False)
-    _emit({"outcome": "planned", "steps": len(plan["steps"]), "cost": plan["cost"]["total"]})
+                simulate_program(program, "sim", frames=False, out=f"{out}/sim")
+    _emit({"outcome": "planned", "steps": len(plan.steps), "cost": plan.cost["total"]})
 
 
 def _naive(asm, clock) -> None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import atomic_write
-from ..planner.plan import operator_seconds, step_operator, validate
+from ..planner.plan import Plan
 from ..transforms import apply
 from ..viz.charts import gantt_svg, network_svg
 from .grasp import plan_grasp
@@ -50,9 +50,8 @@ def _loc_name(target, kind: str, part: str) -> str:
 class Compilation:
     """Everything the targets share: the cell layout, the grasps, the world poses."""
 
-    def __init__(self, plan: dict, asm, modeler, cell: Workcell, params: dict):
-        validate(plan, "plan")
-        missing = sorted({p for s in plan["steps"] for p in s["moving"] + s["base"]} - set(asm.names))
+    def __init__(self, plan: Plan, asm, modeler, cell: Workcell, params: dict):
+        missing = sorted({p for s in plan.steps for p in s.moving + s.base} - set(asm.names))
         if missing:
             raise InputError(f"the plan names part '{missing[0]}', which the assembly does not have", "plan")
         self.plan, self.asm, self.modeler, self.cell, self.params = plan, asm, modeler, cell, params
@@ -60,20 +59,20 @@ class Compilation:
         self.tcp = {t: cell.tcp(t) for t in cell.tools}
         self.station = cell.station
         order, up_of = [], {}
-        for s in plan["steps"]:
-            for p in s["moving"]:
+        for s in plan.steps:
+            for p in s.moving:
                 order.append(p)
-                if s["operator"] != "join":          # a join moves parts already built
-                    up_of[p] = tuple(s["orientation"]["up"])
+                if s.operator != "join":             # a join moves parts already built
+                    up_of[p] = s.orientation.up
         for p in asm.names:
             if p not in up_of:                       # the base part, never moved onto anything
-                up_of[p] = tuple(plan["orientation"]["up"])
+                up_of[p] = plan.orientation.up
                 order.insert(0, p)
         self.order = list(dict.fromkeys(order))
         self.up = up_of
         radius = {p: modeler.properties(p).sphere_radius for p in asm.names}
 
-        groups = [c["parts"] for c in plan["subassemblies"]["children"]] if "split" in plan.get("search", {}) else None
+        groups = [c["parts"] for c in plan.subassemblies["children"]] if "split" in plan.search else None
         try:
             self.layout = plan_layout(self.order, radius, up_of, cell.data["tray"], self.station, groups,
                                       {p: asm.parts[p].signature for p in asm.names})
@@ -82,23 +81,23 @@ class Compilation:
         # each subassembly is built at its own station: the first at the main one, later
         # ones where the workspace manager reclaimed room
         self.station_of: dict[str, np.ndarray] = {}
-        subs = list(dict.fromkeys(s["subassembly"] for s in plan["steps"] if s["operator"] != "join"))
+        subs = list(dict.fromkeys(s.subassembly for s in plan.steps if s.operator != "join"))
         for i, name in enumerate(subs):
             key = "main" if i == 0 else f"sub_{i}"
             self.station_of[name] = np.array(self.layout.stations.get(key, self.station), float)
-        self.part_sub = {p: s["subassembly"] for s in plan["steps"] if s["operator"] != "join" for p in s["moving"]}
+        self.part_sub = {p: s.subassembly for s in plan.steps if s.operator != "join" for p in s.moving}
         # where the assembly stands: its lowest point (in each orientation) on the station
         self._frames, self._boxes = {}, {}
         self.grasps, self.fits, self.locations, self.location_tools = {}, {}, {}, {}
         tools = self.params["tools"]
-        from ..planner.plan import tool_for
-
+        # the tool the plan's cost model chose for each part is the grasp planner's first choice
+        prefer = {p: s.tool for s in plan.steps if s.operator not in ("weld", "join") for p in s.moving}
         for p in self.order:
             part = asm.parts[p]
             pick = self._pick(p)
             place = self._place(p)
             self.grasps[p] = plan_grasp(part, up_of[p], modeler, self.robot, self.tcp, pick, place,
-                                        tools, prefer=tool_for(asm, p, params))
+                                        tools, prefer=prefer.get(p))
             if part.category in VISION_CATEGORIES:
                 self.fits[p] = precompute(p, features_of(part))
         self._share_fits()
@@ -109,11 +108,10 @@ class Compilation:
         station = self.station if station is None else np.asarray(station, float)
         key = (up, tuple(station), parts)
         if key not in self._frames:
-            s = next(st for st in self.plan["steps"] if tuple(st["orientation"]["up"]) == up) \
-                if any(tuple(st["orientation"]["up"]) == up for st in self.plan["steps"]) else None
-            rot = np.array(s["orientation"]["rotation"] if s else self.plan["orientation"]["rotation"], float)
+            s = next((st for st in self.plan.steps if st.orientation.up == up), None)
+            rot = np.array((s.orientation if s else self.plan.orientation).rotation, float)
             verts = np.concatenate([self.asm.parts[p].design_vertices for p in (parts or self.asm.names)]) @ rot.T
-            lift = 0.0 if parts else sum(self._fixture_height(f) for f in self.plan["fixtures"] if tuple(f["up"]) == up)
+            lift = 0.0 if parts else sum(f.lift_mm for f in self.plan.fixtures if f.up == up)
             centre = np.array([(verts[:, 0].min() + verts[:, 0].max()) / 2,
                                (verts[:, 1].min() + verts[:, 1].max()) / 2, verts[:, 2].min() - lift])
             m = np.eye(4)
@@ -129,14 +127,6 @@ class Compilation:
         if sub is None or np.allclose(station, self.station):
             return self.frame(self.up[p], station)
         return self.frame(self.up[p], station, tuple(q for q in self.asm.names if self.part_sub.get(q) == sub))
-
-    def _fixture_height(self, f: dict) -> float:
-        """How far a fixture lifts the assembly's lowest point off the table: a nest
-        plate's deepest pocket is ``MARGIN`` deeper than the part in it, over a floor
-        ``FLOOR`` thick (found by the simulation: the disks landed 0.8 mm low)."""
-        from ..planner.fixtures import FLOOR, MARGIN
-
-        return MARGIN + FLOOR if f["kind"] == "nest" else 0.0
 
     def _top(self, p, frame) -> np.ndarray:
         v = apply(frame, self.asm.parts[p].design_vertices)
@@ -169,44 +159,43 @@ class Compilation:
         w = self.cell.data
         tools = self.cell.tools
         out = [{"action": "header", "program": _name(target, self.asm.name),
-                "assembly": self.asm.name, "plan_version": plan["schema"], "source": Path(plan.get("source", "")).name,
-                "steps": len(plan["steps"]), "speed": 50, "fixtures": ", ".join(f["name"] for f in plan["fixtures"]) or "none",
+                "assembly": self.asm.name, "plan_version": plan.schema, "source": Path(plan.source).name,
+                "steps": len(plan.steps), "speed": 50, "fixtures": ", ".join(f.name for f in plan.fixtures) or "none",
                 "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools]}]
-        body, tool, orientation = [], None, tuple(plan["steps"][0]["orientation"]["up"]) if plan["steps"] else (0, 0, 1)
+        body, tool, orientation = [], None, plan.steps[0].orientation.up if plan.steps else (0, 0, 1)
         rack = np.array(w["tool_changer"]["rack"], float)
         names = list(tools)
-        for s in plan["steps"]:
-            body.append({"action": "step", "index": s["index"] + 1, "operator": s["operator"],
-                         "items": " ".join(s["moving"] or s["base"])})
-            up = tuple(s["orientation"]["up"])
+        for s in plan.steps:
+            body.append({"action": "step", "index": s.index + 1, "operator": s.operator, "items": " ".join(s.items)})
+            up = s.orientation.up
             if up != orientation:
-                body.append({"action": "invert", "index": s["index"] + 1, "up": " ".join(f"{x:g}" for x in up),
+                body.append({"action": "invert", "index": s.index + 1, "up": " ".join(f"{x:g}" for x in up),
                              "flip_io": w.get("flipper", {}).get("io", 7),
-                             "flipper": loc("flip", f"s{s['index']}", w.get("flipper", {}).get("position", self.station))})
+                             "flipper": loc("flip", f"s{s.index}", w.get("flipper", {}).get("position", self.station))})
                 orientation = up
-            need = "welder" if s["operator"] == "weld" else self.grasps[s["moving"][0]].tool
+            need = self.tool_of_step(s)
             if need != tool:
                 def slot(t):
                     return loc("rack", t, rack + [names.index(t) * w["tool_changer"]["spacing"], 0, 60])
 
-                body.append({"action": "tool_change", "index": s["index"] + 1, "from_tool": tool or "none", "to_tool": need,
+                body.append({"action": "tool_change", "index": s.index + 1, "from_tool": tool or "none", "to_tool": need,
                              "drop": [{"slot": slot(tool)}] if tool else [], "rack": slot(need),
                              "lock_io": w["tool_changer"]["lock_io"], "tcp": f"{self.tcp[need]:g}"})
                 tool = need
-            if s["operator"] == "weld":
+            if s.operator == "weld":
                 frame = self.frame(up)
-                spots = [{"spot": loc("ws", f"{s['weld']['name']}_{i + 1}", apply(frame, np.array([pt]))[0],
+                spots = [{"spot": loc("ws", f"{s.weld.name}_{i + 1}", apply(frame, np.array([pt]))[0],
                                       tool="welder"),
-                          "n": i + 1} for i, pt in enumerate(s["weld"]["surfaces"])]
-                body.append({"action": "weld", "index": s["index"] + 1, "weld": s["weld"]["name"],
-                             "parts": " + ".join(s["base"]), "spots": spots, "clear": CLEAR,
+                          "n": i + 1} for i, pt in enumerate(s.weld.surfaces)]
+                body.append({"action": "weld", "index": s.index + 1, "weld": s.weld.name,
+                             "parts": " + ".join(s.base), "spots": spots, "clear": CLEAR,
                              "fire_io": tools["welder"].get("io_fire", 5), "dwell": 0.4,
                              "tool": "t_welder"})
                 continue
-            if s["operator"] == "join":
+            if s.operator == "join":
                 body.append(self._join(target, s, loc))
                 continue
-            body += self._part_moves(target, s["operator"], s["index"], s["moving"], s["base"], loc, tool)
+            body += self._part_moves(target, s.operator, s.index, list(s.moving), s.base, loc, tool)
         out.append({"action": "locations", "locations": [
             {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
              # V+'s TRANS(x, y, z, 0, 180, r) points the tool down turned by -r about the cell's z
@@ -226,6 +215,10 @@ class Compilation:
         self.location_tools[target.name] = tool_of
         return out
 
+    def tool_of_step(self, s) -> str:
+        """The tool the program uses for a step: the welder for a weld, else the grasp's."""
+        return "welder" if s.operator == "weld" else self.grasps[s.moving[0]].tool
+
     def _share_fits(self) -> None:
         """One fit per distinct matrix (identical parts share theirs), named after the
         first part that has it: ``fit_groups`` and each part's ``fit_owner``."""
@@ -237,14 +230,14 @@ class Compilation:
 
     def _join(self, target, s, loc) -> dict:
         """Bring the built subassembly from its station onto the base, along the join."""
-        moving = s["moving"]
+        moving = s.moving
         lead = max(moving, key=lambda p: float(self.asm.parts[p].design_vertices[:, 2].max()))
         g = self.grasps[lead]
         pick = self._top(lead, self.part_frame(lead)) - [0, 0, g.grip_depth]
-        place = self._top(lead, self.frame(tuple(s["orientation"]["up"]))) - [0, 0, g.grip_depth]
+        place = self._top(lead, self.frame(s.orientation.up)) - [0, 0, g.grip_depth]
         t = self.cell.tools[g.tool]
-        return {"action": "join", "index": s["index"] + 1, "moving": ", ".join(moving),
-                "base": ", ".join(s["base"]), "part": lead,
+        return {"action": "join", "index": s.index + 1, "moving": ", ".join(moving),
+                "base": ", ".join(s.base), "part": lead,
                 "pick": loc("pick", "sub_" + lead, pick, tool=g.tool),
                 "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR, "search_from": SEARCH_FROM,
                 "grip_io": t.get("io_close", t.get("io_on", 1)), "release_io": t.get("io_open", t.get("io_off", 2)),
@@ -313,7 +306,7 @@ def _quat_down(yaw_deg: float) -> str:
     return f"{w:.6f},{x:.6f},{y:.6f},{z:.6f}"
 
 
-def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_names, out_dir,
+def compile_plan(plan: Plan, asm, modeler, cell: Workcell, params: dict, target_names, out_dir,
                  extra_target_dirs=()) -> dict:
     """Compile ``plan`` for each named target into ``out_dir``; returns a summary."""
     reg = registry(extra_target_dirs)
@@ -330,9 +323,8 @@ def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_
     for name in target_names:
         target = reg[name]
         if target.generator == "pert":
-            tools = {s["index"]: "welder" if s["operator"] == "weld" else comp.grasps[s["moving"][0]].tool
-                     for s in plan["steps"]}
-            written[name] = write_pert(plan, params, tools, out_dir / name)
+            written[name] = write_pert(plan, params, {s.index: comp.tool_of_step(s) for s in plan.steps},
+                                       out_dir / name)
             continue
         lines = list(target.generate(comp.actions(target)))
         path = out_dir / f"{comp.asm.name}.{target.extension}"
@@ -351,7 +343,7 @@ def compile_plan(plan: dict, asm, modeler, cell: Workcell, params: dict, target_
     return {"targets": written, "layout": [str(layout), str(out_dir / "layout.svg")], "compilation": comp}
 
 
-def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -> list[str]:
+def write_pert(plan: Plan, params: dict, tools: dict[int, str], out_dir: Path) -> list[str]:
     """The production-planning target: the precedence schedule with its critical path
     (as many robots as the precedence allows, no tool changes), the one-robot schedule
     (the plan's order with its tool changes and turns, ``tools``: step -> tool), and when
@@ -359,13 +351,13 @@ def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -
     import csv
     import io
 
-    durations = {s["index"]: operator_seconds(step_operator(s), params) for s in plan["steps"]}
-    sched = schedule(durations, plan["precedence"])
-    needed = parts_needed_by(plan["steps"], sched)
+    durations = {s.index: s.duration_s for s in plan.steps}
+    sched = schedule(durations, plan.precedence)
+    needed = parts_needed_by(plan.steps, sched)
     rows = []
-    for s in plan["steps"]:
-        i = s["index"]
-        rows.append({"step": i, "operator": s["operator"], "parts": " ".join(s["moving"] or s["base"]),
+    for s in plan.steps:
+        i = s.index
+        rows.append({"step": i, "operator": s.operator, "parts": " ".join(s.items),
                      "duration_s": durations[i], "earliest_start": sched.earliest_start[i],
                      "earliest_finish": sched.earliest_finish[i], "latest_start": sched.latest_start[i],
                      "latest_finish": sched.latest_finish[i], "slack": round(sched.slack(i), 6),
@@ -375,8 +367,7 @@ def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -
     writer.writeheader()
     writer.writerows(rows)
     d = params["durations"]
-    robot = one_robot([s["index"] for s in plan["steps"]], durations, tools,
-                      {s["index"]: tuple(s["orientation"]["up"]) for s in plan["steps"]},
+    robot = one_robot([s.index for s in plan.steps], durations, tools, {s.index: s.orientation.up for s in plan.steps},
                       {r["step"]: (r["operator"], r["parts"]) for r in rows}, d["tool_change"], d["invert"])
     robot_s = robot[-1]["earliest_finish"] if robot else 0.0
     files = {"schedule.csv": buf.getvalue(),
@@ -384,7 +375,7 @@ def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -
                                           "steps": rows, "parts_needed_by_s": needed,
                                           "one_robot": {"makespan_s": robot_s, "tasks": robot}},
                                          indent=2, sort_keys=True) + "\n"}
-    mermaid = ["gantt", f"    title {plan['assembly']}: assembly schedule", "    dateFormat X", "    axisFormat %s"]
+    mermaid = ["gantt", f"    title {plan.assembly}: assembly schedule", "    dateFormat X", "    axisFormat %s"]
     for r in rows:
         tag = "crit, " if r["critical"] else ""
         mermaid.append(f"    step {r['step']} {r['operator']} : {tag}s{r['step']}, {r['earliest_start']:g}, {r['duration_s']:g}s")
@@ -396,10 +387,10 @@ def write_pert(plan: dict, params: dict, tools: dict[int, str], out_dir: Path) -
     # the critical path's length: steps run at the same time where the precedence
     # allows, and tool changes are not counted; one robot takes robot_s
     span = f"critical path {sched.makespan:g} s"
-    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan['assembly']}: precedence schedule, {span} "
+    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan.assembly}: precedence schedule, {span} "
                                                         f"(one robot: {robot_s:g} s, robot.svg)"))
-    atomic_write(out_dir / "robot.svg", gantt_svg(robot, f"{plan['assembly']}: one robot, {robot_s:g} s",
+    atomic_write(out_dir / "robot.svg", gantt_svg(robot, f"{plan.assembly}: one robot, {robot_s:g} s",
                                                   "time (s); grey: tool changes and turns of the work"))
-    atomic_write(out_dir / "pert.svg", network_svg(rows, plan["precedence"], sched.critical_path,
-                                                   f"{plan['assembly']}: PERT network, {span} (red)"))
+    atomic_write(out_dir / "pert.svg", network_svg(rows, plan.precedence, sched.critical_path,
+                                                   f"{plan.assembly}: PERT network, {span} (red)"))
     return out + [str(out_dir / f) for f in ("gantt.svg", "robot.svg", "pert.svg")]

@@ -81,10 +81,11 @@ def one_robot(order: list[int], durations: dict[int, float], tools: dict[int, st
     return rows
 
 
-def parts_needed_by(steps: list[dict], sched: Schedule) -> dict[str, float]:
-    """For each part, the latest time its step may start: when it must be at hand."""
+def parts_needed_by(steps, sched: Schedule) -> dict[str, float]:
+    """For each part, the latest time its step (a plan :class:`Step`) may start: when
+    it must be at hand."""
     out: dict[str, float] = {}
     for s in steps:
-        for p in s.get("moving", []):
-            out.setdefault(p, sched.latest_start[s["index"]])
+        for p in s.moving:
+            out.setdefault(p, sched.latest_start[s.index])
     return out

@@ -72,8 +72,6 @@ def features_of(part, count: int = 8) -> np.ndarray:
     nominal pose is known, so features are matched by nearness). For a round part the
     outline alone cannot show its rotation; only its position is then meaningful.
     """
-    import manifold3d as mf
-
     outline = part.solid.project().hull()
     ring = np.asarray(outline.to_polygons()[0], float)
     idx = np.linspace(0, len(ring), num=min(count, len(ring)), endpoint=False).astype(int)

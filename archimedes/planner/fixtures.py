@@ -42,8 +42,15 @@ class FixtureDesign:
     def to_data(self, stl: str | None = None) -> dict:
         return {"name": self.name, "kind": self.kind, "up": list(self.up),
                 "pockets": {k: round(v, 6) for k, v in sorted(self.pockets.items())},
-                "holds": list(self.holds), "stl": stl,
+                "holds": list(self.holds), "lift_mm": self.lift_mm, "stl": stl,
                 "volume_mm3": round(float(self.solid().volume()), 3)}
+
+    @property
+    def lift_mm(self) -> float:
+        """How far the fixture lifts the assembly's lowest point off the table: a nest
+        plate's deepest pocket is ``MARGIN`` deeper than the part in it, over a floor
+        ``FLOOR`` thick (found by the simulation: the disks landed 0.8 mm low)."""
+        return MARGIN + FLOOR if self.kind == "nest" else 0.0
 
     def solid(self) -> mf.Manifold:
         return arrays_to_manifold(self.vertices, self.faces)

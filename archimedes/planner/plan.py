@@ -1,23 +1,30 @@
-"""The generic plan: the planner's output and the compiler's input.
+"""The generic plan: the planner's output and the compiler's input, as frozen types.
 
-Its schema is ``archimedes/planner/plan.schema.json`` (``archimedes.plan/2``). A plan is
-a chain of steps, each one operator with its moving and base parts, its approach (a unit
-vector in the design frame), the assembly's orientation, the fixture and weld surfaces
-it uses and the rules that chose it; plus the DAG of which steps may run at the same
-time, the subassembly tree, the fixtures and the cost.
+A :class:`Plan` is a chain of frozen :class:`Step` s, each one operator with its moving
+and base parts, its approach (a unit vector in the design frame), the assembly's
+orientation, the tool, its estimated duration, the fixture and weld surfaces it uses and
+the rules that chose it; plus the precedence DAG of the steps, the subassembly tree, the
+fixtures (with their geometry, when the planner made them) and the cost.
+
+``Plan.to_data()`` is the plain data of ``archimedes/planner/plan.schema.json``
+(``archimedes.plan/2``) and ``Plan.from_data()`` reads it back, checked against the
+schema; ``Plan.read`` and ``Plan.write`` do the same with files (YAML or JSON, the
+fixtures' STL files beside them). This module imports nothing of the planner's search,
+so the compiler and the simulator can take a plan without it.
 """
 
 from __future__ import annotations
 
 import json
-from functools import lru_cache
+from dataclasses import dataclass, field, replace
+from functools import cached_property, lru_cache
 from importlib import resources
+from pathlib import Path
 
-import networkx as nx
 import numpy as np
 
 from ..errors import InputError
-from ..transforms import rotation_between
+from ..transforms import direction_name
 
 SCHEMA_ID = "archimedes.plan/2"
 NAMES = {"+z": "upright", "-z": "inverted", "+x": "x up", "-x": "-x up", "+y": "y up", "-y": "-y up"}
@@ -46,225 +53,257 @@ def validate(plan: dict, where: str = "plan") -> None:
         raise InputError(f"not a valid {SCHEMA_ID} plan at {path}: {e.message}", where)
 
 
-def write_plan(result: dict, path) -> dict:
-    """Write a planning result: the plan at ``path`` (.yaml or .json) and each fixture's
-    STL beside it, which the plan then names. Returns the plan."""
-    from pathlib import Path
-
-    from ..fileio import atomic_write, dump_data
-
-    path = Path(path)
-    plan = result["plan"]
-    for fx, data in zip(result["fixtures"], plan["fixtures"]):
-        atomic_write(path.parent / f"{fx.name}.stl", fx.stl_bytes())
-        data["stl"] = f"{fx.name}.stl"
-    validate(plan)
-    atomic_write(path, dump_data(plan, path))
-    return plan
+def _vec(v) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
 
 
-def orientation_data(name: str) -> dict:
-    """``{name, up, rotation}``: rotation is world_from_design, taking ``up`` to +z."""
-    up = UPS[name]
-    if name == "-z":
-        rot = np.diag([1.0, -1.0, -1.0])      # half a turn about x
-    else:
-        rot = rotation_between(up, (0.0, 0.0, 1.0))
-    rot = np.round(rot, 12) + 0.0
-    return {"name": NAMES[name], "up": list(up), "rotation": rot.tolist()}
+@dataclass(frozen=True)
+class Orientation:
+    """How the assembly stands: ``up`` is the design axis that points up in the world,
+    ``rotation`` the world_from_design rotation (rows)."""
+
+    name: str
+    up: tuple[float, float, float]
+    rotation: tuple[tuple[float, float, float], ...]
+
+    def to_data(self) -> dict:
+        return {"name": self.name, "up": list(self.up), "rotation": [list(r) for r in self.rotation]}
+
+    @classmethod
+    def from_data(cls, d: dict) -> "Orientation":
+        return cls(d.get("name", ""), _vec(d["up"]), tuple(_vec(r) for r in d["rotation"]))
 
 
-# --- cost -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Weld:
+    """A weld step's seam: its name and spot points (design frame, mm)."""
 
-def tool_for(asm, part: str, params: dict) -> str:
-    """The end effector for a part: the two-finger gripper when the part's width across
-    the table fits its jaws, else the vacuum gripper."""
-    g = params["tools"]["gripper"]
-    v = asm.parts[part].design_vertices
-    width = float(min(np.ptp(v[:, 0]), np.ptp(v[:, 1])))
-    return "gripper" if g["min_width_mm"] <= width <= g["max_width_mm"] else "vacuum"
+    name: str
+    surfaces: tuple[tuple[float, float, float], ...]
 
+    def to_data(self) -> dict:
+        return {"name": self.name, "surfaces": [list(p) for p in self.surfaces]}
 
-def operator_seconds(op: dict, params: dict) -> float:
-    d = params["durations"]
-    kind = op["kind"]
-    if kind == "weld":
-        return d["weld"] * max(1, len(op.get("surfaces") or ()))
-    if kind.startswith("multi-"):
-        single = kind[len("multi-"):]
-        return d[single] + d[kind] * (len(op["parts"]) - 1)
-    return d.get(kind, d["place"])
+    @classmethod
+    def from_data(cls, d: dict | None) -> "Weld | None":
+        return None if d is None else cls(d["name"], tuple(_vec(p) for p in d["surfaces"]))
 
 
-def step_operator(step: dict) -> dict:
-    """A plan step as the operator record the cost model reads; a join of two
-    subassemblies costs as a placement of the moving one."""
-    return {"kind": "place" if step["operator"] == "join" else step["operator"],
-            "parts": step["moving"] or step["base"],
-            "surfaces": (step["weld"] or {}).get("surfaces", ())}
+@dataclass(frozen=True)
+class Step:
+    """One operator of the plan. ``moving`` parts come along ``direction`` (design
+    frame) onto ``base``; a weld has no moving parts and welds ``base``. ``tool`` is the
+    end effector the cost model chose, ``duration_s`` its estimate."""
+
+    index: int
+    operator: str
+    moving: tuple[str, ...]
+    base: tuple[str, ...]
+    direction: tuple[float, float, float] | None
+    orientation: Orientation
+    fixture: str | None
+    weld: Weld | None
+    subassembly: str
+    tool: str
+    duration_s: float
+    explanation: tuple[str, ...] = ()
+    facts: tuple[str, ...] = ()
+
+    @property
+    def items(self) -> tuple[str, ...]:
+        """The parts the step is about: the moving ones, or a weld's."""
+        return self.moving or self.base
+
+    def to_data(self) -> dict:
+        return {"index": self.index, "operator": self.operator, "moving": list(self.moving),
+                "base": list(self.base), "direction": list(self.direction) if self.direction else None,
+                "orientation": self.orientation.to_data(), "fixture": self.fixture,
+                "weld": self.weld.to_data() if self.weld else None, "subassembly": self.subassembly,
+                "tool": self.tool, "duration_s": self.duration_s,
+                "explanation": list(self.explanation), "facts": list(self.facts)}
+
+    @classmethod
+    def from_data(cls, d: dict) -> "Step":
+        return cls(d["index"], d["operator"], tuple(d["moving"]), tuple(d["base"]),
+                   _vec(d["direction"]) if d["direction"] else None, Orientation.from_data(d["orientation"]),
+                   d["fixture"], Weld.from_data(d["weld"]), d["subassembly"], d["tool"], float(d["duration_s"]),
+                   tuple(d["explanation"]), tuple(d.get("facts", ())))
 
 
-def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None) -> dict:
-    """The cost breakdown of a plan's operators (seconds, and weighted counts)."""
-    w = params["planner"]
-    d = params["durations"]
-    tools = []
-    for op in ops:
-        tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params))
-    changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
-    inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
-    makespan = sum(operator_seconds(op, params) for op in ops) + changes * d["tool_change"] + inv * d["invert"]
-    regrasps = 0      # the grasp planner chooses presentations that need none (compiler)
-    total = (makespan + w["weight_inversion"] * inv + w["weight_fixture"] * len(fixtures)
-             + w["weight_tool_change"] * changes + w["weight_regrasp"] * regrasps)
-    return {"total": round(total, 3), "inversions": inv, "fixtures": len(fixtures),
-            "tool_changes": changes, "regrasps": regrasps, "makespan_s": round(makespan, 3),
-            "tools": tools, "weights": dict(w)}
+@dataclass(frozen=True)
+class Fixture:
+    """A fixture the planner designed: a ``nest`` plate with ``pockets`` (part -> depth
+    below the support surface, mm) or a ``cradle`` that ``holds`` parts upright. It lifts
+    the assembly's lowest point ``lift_mm`` off the table. ``stl_data`` is its solid as
+    an STL file holds it (from the planner, or read from the plan's folder), and
+    ``vertices`` and ``faces`` (design frame, mm) that solid, as the simulator meets it."""
+
+    name: str
+    kind: str
+    up: tuple[float, float, float]
+    pockets: tuple[tuple[str, float], ...]
+    holds: tuple[str, ...]
+    lift_mm: float
+    volume_mm3: float
+    stl: str | None = None
+    stl_data: bytes | None = field(default=None, compare=False, repr=False)
+
+    def to_data(self) -> dict:
+        return {"name": self.name, "kind": self.kind, "up": list(self.up), "pockets": dict(self.pockets),
+                "holds": list(self.holds), "lift_mm": self.lift_mm, "stl": self.stl, "volume_mm3": self.volume_mm3}
+
+    @classmethod
+    def from_data(cls, d: dict, stl_data: bytes | None = None) -> "Fixture":
+        return cls(d["name"], d["kind"], _vec(d["up"]), tuple(sorted((k, float(v)) for k, v in d["pockets"].items())),
+                   tuple(d["holds"]), float(d["lift_mm"]), float(d.get("volume_mm3", 0.0)), d.get("stl"), stl_data)
+
+    @cached_property
+    def _mesh(self) -> tuple[np.ndarray, np.ndarray] | None:
+        if self.stl_data is None:
+            return None
+        import io
+
+        import trimesh
+
+        try:
+            mesh = trimesh.load_mesh(io.BytesIO(self.stl_data), file_type="stl")   # a triangle soup: merged
+        except Exception as exc:                 # trimesh raises many kinds on corrupt files
+            raise InputError(f"cannot read the fixture's mesh: {type(exc).__name__}: {exc}", self.stl) from None
+        if len(getattr(mesh, "faces", ())) == 0:
+            raise InputError("the fixture's mesh holds no triangles", self.stl)
+        return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+
+    @property
+    def vertices(self) -> np.ndarray | None:
+        return None if self._mesh is None else self._mesh[0]
+
+    @property
+    def faces(self) -> np.ndarray | None:
+        return None if self._mesh is None else self._mesh[1]
 
 
-def estimate_ops(asm, steps: list[dict]) -> list[dict]:
-    """Single-step operators grouped as the ``operators_group_multi`` rule groups them
-    (consecutive identical insertions or onsertions along one direction); the search
-    ranks candidates with this, and the final plan takes the rule engine's grouping."""
-    out: list[dict] = []
-    for op in steps:
-        prev = out[-1] if out else None
-        if (prev and op["kind"] in ("insert", "onsert") and prev["kind"].endswith(op["kind"])
-                and op.get("signature") and op.get("signature") == prev.get("signature")
-                and op.get("direction") == prev.get("direction")):
-            prev = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
-            out[-1] = prev
+@dataclass(frozen=True)
+class Plan:
+    """The generic plan (see the module docstring)."""
+
+    assembly: str
+    source: str
+    orientation: Orientation
+    steps: tuple[Step, ...]
+    precedence: tuple[tuple[int, int], ...]
+    subassemblies: dict
+    fixtures: tuple[Fixture, ...]
+    cost: dict
+    search: dict = field(default_factory=dict)
+    explanation: tuple[str, ...] = ()
+    schema: str = SCHEMA_ID
+    units: str = "mm"
+
+    def to_data(self) -> dict:
+        return {"schema": self.schema, "assembly": self.assembly, "source": self.source, "units": self.units,
+                "orientation": self.orientation.to_data(), "steps": [s.to_data() for s in self.steps],
+                "precedence": [list(e) for e in self.precedence], "subassemblies": self.subassemblies,
+                "fixtures": [f.to_data() for f in self.fixtures], "cost": self.cost, "search": self.search,
+                "explanation": list(self.explanation)}
+
+    @classmethod
+    def from_data(cls, data, where: str = "plan", meshes: dict | None = None) -> "Plan":
+        """A plan from its plain data, checked against the schema first; ``meshes`` gives
+        fixtures' solids by name, as STL bytes."""
+        if not isinstance(data, dict):
+            raise InputError("a plan is a mapping", where)
+        data = json.loads(json.dumps(data))              # plain JSON types, as the schema sees them
+        validate(data, where)
+        meshes = meshes or {}
+        return cls(data["assembly"], data.get("source", ""), Orientation.from_data(data["orientation"]),
+                   tuple(Step.from_data(s) for s in data["steps"]), tuple(tuple(e) for e in data["precedence"]),
+                   data["subassemblies"], tuple(Fixture.from_data(f, meshes.get(f["name"]))
+                                                for f in data["fixtures"]),
+                   data["cost"], data.get("search", {}), tuple(data.get("explanation", ())))
+
+    def text(self, explain: str | None = None) -> str:
+        """The plan as a reader wants it: a line a step, the cost and the fixtures;
+        ``explain`` adds each step's rules, as ``"words"`` or ``"facts"``."""
+        plan = self
+        lines = [f"{plan.assembly}: {len(plan.steps)} steps, {plan.orientation.name}"]
+        for s in plan.steps:
+            d = direction_name(s.direction) if s.direction else ""
+            what = ", ".join(s.moving) if s.moving else "+".join(s.base)
+            onto = f" into/onto {', '.join(s.base)}" if s.moving and s.base else ""
+            extra = f"  [{s.orientation.name}" + (f", fixture {s.fixture}" if s.fixture else "") + "]"
+            lines.append(f"  {s.index:>3} {s.operator:<13} {what}{onto} {d}{extra}")
+            if explain:
+                lines += [f"        - {e}" for e in (s.facts if explain == "facts" else s.explanation)]
+        c = plan.cost
+        lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s for one robot (estimated), "
+                     f"{c['tool_changes']} tool changes, "
+                     f"{c['inversions']} inversions, {c['fixtures']} fixtures, {c['regrasps']} regrasps")
+        srch = plan.search
+        if srch.get("first_feasible_cost") is not None:
+            lines.append(f"search: {srch['nodes']} steps tried, {srch['solutions']} complete plans; first "
+                         f"feasible cost {srch['first_feasible_cost']:g}, best {srch['best_cost']:g} "
+                         f"({srch['improvement']:g} better)")
+        for f in plan.fixtures:
+            lines.append(f"fixture {f.name} ({f.kind}): pockets {dict(f.pockets) or '-'}, holds {list(f.holds) or '-'}")
+        if explain and plan.explanation:
+            lines.append("why this order and these fixtures:")
+            lines += [f"  - {e}" for e in plan.explanation]
+        return "\n".join(lines)
+
+    # --- files ------------------------------------------------------------------------
+    @classmethod
+    def read(cls, path) -> "Plan":
+        """A plan file (.yaml or .json) and its fixtures' STL files beside it."""
+        from ..model.yamlio import read_yaml
+
+        path = Path(path)
+        if path.suffix.lower() == ".json":
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+            except FileNotFoundError:
+                raise InputError("plan file not found", str(path)) from None
+            except (OSError, UnicodeDecodeError) as exc:
+                raise InputError(f"cannot read the plan: {exc}", str(path)) from None
+            except json.JSONDecodeError as exc:
+                raise InputError(f"not JSON: {exc.msg} at line {exc.lineno}", str(path)) from None
         else:
-            out.append(dict(op))
+            data = read_yaml(path)
+        plan = cls.from_data(data, str(path))
+        return plan.with_meshes(_fixture_meshes(plan, path.parent))
+
+    def write(self, path) -> "Plan":
+        """Write the plan at ``path`` (.yaml or .json) and each fixture's STL beside it,
+        which the written plan names; returns the plan as written, its fixtures' solids
+        read back from the STL files (single precision), as :meth:`read` gives them."""
+        from ..fileio import atomic_write, dump_data
+
+        path = Path(path)
+        fixtures = []
+        for f in self.fixtures:
+            if f.stl_data is not None:
+                atomic_write(path.parent / f"{f.name}.stl", f.stl_data)
+                f = replace(f, stl=f"{f.name}.stl")
+            fixtures.append(f)
+        plan = replace(self, fixtures=tuple(fixtures))
+        data = plan.to_data()
+        validate(data)
+        atomic_write(path, dump_data(data, path))
+        return plan
+
+    def with_meshes(self, meshes: dict) -> "Plan":
+        """The plan with fixture solids from ``meshes`` (name -> STL bytes)."""
+        return replace(self, fixtures=tuple(replace(f, stl_data=meshes[f.name]) if f.name in meshes else f
+                                            for f in self.fixtures))
+
+
+def _fixture_meshes(plan: Plan, folder: Path) -> dict:
+    """The STL files the plan's fixtures name, in ``folder`` (and never beyond it)."""
+    out = {}
+    for f in plan.fixtures:
+        if not f.stl:
+            continue
+        path = folder / f.stl
+        if Path(f.stl).name != f.stl or not path.is_file():
+            raise InputError(f"the plan's fixture {f.name} has no STL file here", str(path))
+        out[f.name] = path.read_bytes()
     return out
-
-
-# --- the plan -------------------------------------------------------------------------
-
-def _explanations(evaluation, first: int, last: int) -> tuple[list[str], list[str]]:
-    """The rules that chose a step's operator: in sentences, and with their raw facts."""
-    words, facts = [], []
-    for s in evaluation.steps[first:last + 1]:
-        for f in s.firings:
-            if f.effects and not f.rule.startswith("reorder"):
-                words.append(f.sentence())
-                facts.append(f"{f.rule}: [{'; '.join(f.facts)}]")
-    return words, facts
-
-
-def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
-    """Which steps must precede which, so that steps with no path between them may run
-    at the same time. Step i comes before step j (i < j) when an item of i precedes an
-    item of j in the geometric order, when j builds on parts that i placed (its base), or
-    when either is a weld (the rules place welds between the steps around them: pins
-    before, covering parts after). The transitive reduction of that."""
-    closure = nx.transitive_closure_dag(items_order) if nx.is_directed_acyclic_graph(items_order) else items_order
-    owner = {}
-    for s in steps:
-        for item in s["_items"]:
-            owner[item] = s["index"]
-    g = nx.DiGraph()
-    g.add_nodes_from(s["index"] for s in steps)
-    for u, v in closure.edges:
-        if u in owner and v in owner and owner[u] != owner[v]:
-            a, b = sorted((owner[u], owner[v]))
-            g.add_edge(a, b)
-    placed_by = {p: s["index"] for s in steps for p in s["moving"]}
-    for s in steps:
-        for p in s["base"]:
-            if p in placed_by and placed_by[p] < s["index"]:
-                g.add_edge(placed_by[p], s["index"])
-        if s["operator"] == "weld":
-            for t in steps:
-                if t["index"] != s["index"]:
-                    g.add_edge(*sorted((t["index"], s["index"])))
-    red = nx.transitive_reduction(g)
-    return sorted([list(e) for e in red.edges])
-
-
-def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, fixture_files: dict[str, str],
-               subassembly: str = "main") -> dict:
-    """The plan data of a search outcome (one assembly in one orientation)."""
-    ev = outcome.evaluation
-    orient = orientation_data(outcome.orientation)
-    fixture_names = [f.name for f in outcome.fixtures]
-    steps = []
-    for i, op in enumerate(ev.operators):
-        items = [ev.sequence[k] for k in range(op["first_step"], op["last_step"] + 1)]
-        fixture = None
-        for f in outcome.fixtures:
-            if f.kind == "nest" or set(f.holds) & set(op["parts"]):
-                fixture = f.name
-        weld = None
-        if op["kind"] == "weld":
-            weld = {"name": op["weld"], "surfaces": [list(p) for p in op["surfaces"]]}
-        words, facts = _explanations(ev, op["first_step"], op["last_step"])
-        steps.append({
-            "index": i,
-            "operator": op["kind"],
-            "moving": list(op["parts"]) if op["kind"] != "weld" else [],
-            "base": list(op["base"]) if op["kind"] != "weld" else list(op["parts"]),
-            "direction": list(op["direction"]) if op.get("direction") else None,
-            "orientation": orient,
-            "fixture": fixture,
-            "weld": weld,
-            "subassembly": subassembly,
-            "explanation": words,
-            "facts": facts,
-            "_items": items,
-        })
-    precedence = step_dag(items_order, steps)
-    for s in steps:
-        del s["_items"]
-    cost = plan_cost(asm, ev.operators, outcome.orientation, outcome.fixtures, params)
-    cost.pop("tools")
-    plan = {
-        "schema": SCHEMA_ID,
-        "assembly": asm.name,
-        "source": asm.source,
-        "units": "mm",
-        "orientation": orient,
-        "steps": steps,
-        "precedence": precedence,
-        "subassemblies": {"name": asm.name, "parts": list(asm.names), "children": []},
-        "fixtures": [f.to_data(fixture_files.get(f.name)) for f in outcome.fixtures],
-        "cost": cost,
-        "search": {
-            "nodes": outcome.nodes,
-            "solutions": outcome.solutions,
-            "exhaustive": outcome.exhaustive,
-            "first_feasible_cost": outcome.first_cost,
-            "best_cost": outcome.best_cost,
-            "improvement": (round(outcome.first_cost - outcome.best_cost, 3)
-                            if outcome.first_cost is not None and outcome.best_cost is not None else None),
-            "sequence": outcome.sequence,
-            "first_sequence": outcome.first_sequence,
-        },
-    }
-    for s in asm.subassemblies:
-        plan["subassemblies"]["children"].append({"name": s.name, "parts": list(s.parts), "children": []})
-    plan["explanation"] = order_explanation(outcome)
-    return plan
-
-
-def order_explanation(outcome) -> list[str]:
-    """Why this order and these fixtures: the infeasibilities the search met, by kind."""
-    seen: dict[str, dict] = {}
-    count: dict[str, int] = {}
-    for f in outcome.failures:
-        seen.setdefault(f["kind"], f)
-        count[f["kind"]] = count.get(f["kind"], 0) + 1
-    lines = []
-    for kind in sorted(seen):
-        f = seen[kind]
-        lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")
-    for fx in outcome.fixtures:
-        if fx.kind == "nest":
-            lines.append(f"fixture {fx.name}: no order avoids parts through the support surface, upright "
-                         f"or inverted; its pockets take {', '.join(sorted(fx.pockets))}")
-        else:
-            lines.append(f"fixture {fx.name}: holds {', '.join(fx.holds)} upright, which would topple")
-    if outcome.first_cost is not None and outcome.best_cost is not None and outcome.best_cost < outcome.first_cost:
-        lines.append(f"order: of {outcome.solutions} complete plans found, this one costs "
-                     f"{outcome.best_cost:g} against {outcome.first_cost:g} for the first")
-    return lines

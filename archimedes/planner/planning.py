@@ -10,7 +10,9 @@ from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
 from ..relations import analyze, direction_name
 from ..timing import StageClock, stage_of
-from .plan import build_plan, estimate_ops, orientation_data, plan_cost, step_operator
+from .build import build_plan, orientation_data
+from .cost import estimate_ops, operator_seconds, plan_cost, step_operator
+from .plan import Plan
 from .search import Controller, PlanningError
 
 
@@ -30,8 +32,9 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
 
 def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disabled=(),
                   budget: int | None = None, split=None, ask=None, discovery: bool = True,
-                  open_modeler=ManifoldModeler, clock: StageClock | None = None) -> dict:
-    """Plan ``asm``; returns ``{"plan": data, "fixtures": [FixtureDesign]}``.
+                  open_modeler=ManifoldModeler, clock: StageClock | None = None) -> Plan:
+    """Plan ``asm``: the :class:`~archimedes.planner.plan.Plan`, with the geometry of
+    the fixtures it designed.
 
     When no single sequence exists: ``split`` (two lists of part names) is used if
     given; else ``ask(asm, reason)`` if given (the interactive prompt); else, with
@@ -49,8 +52,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
         locked = any(g.kind == "subassembly" for g in rel.groups)
         outcome = ctl.ladder() if not split and not locked else None
         if outcome is not None and outcome.sequence is not None:
-            plan = build_plan(asm, outcome, params, item_order(asm, rel), {})
-            return {"plan": plan, "fixtures": list(outcome.fixtures)}
+            return build_plan(asm, outcome, params, item_order(asm, rel))
         if outcome is not None:
             reason = _reason(outcome)
         elif locked:
@@ -115,7 +117,7 @@ def _sub(asm: Assembly, parts, name) -> Assembly:
                     source=asm.source, input_units=asm.input_units)
 
 
-def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler) -> dict:
+def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler) -> Plan:
     """Plan each half on its own, then join them: the half that can move off the other
     along some direction is brought in along the reverse, from above."""
     a, b = halves
@@ -131,12 +133,12 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     if move is None:
         raise PlanningError(f"the split {a} | {b} does not come apart by any translation "
                             f"({reason})", asm.source)
-    sub_plans, fixtures = [], []
+    sub_plans, meshes = [], {}
     for parts, name in ((stay, f"{asm.name}_base"), (move, f"{asm.name}_moving")):
-        result = plan_assembly(_sub(asm, parts, name), params, rule_dirs, disabled, budget, discovery=False,
-                               open_modeler=open_modeler)
-        sub_plans.append(result["plan"])
-        fixtures += result["fixtures"]
+        half = plan_assembly(_sub(asm, parts, name), params, rule_dirs, disabled, budget, discovery=False,
+                             open_modeler=open_modeler)
+        sub_plans.append(half.to_data())
+        meshes.update({f.name: f.stl_data for f in half.fixtures})
     base_plan, moving_plan = sub_plans
     # for the join, the staying half is turned so the moving one comes down from above
     up = direction_name(direction)
@@ -160,9 +162,10 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     precedence += [[i + n_base, j + n_base] for i, j in moving_plan["precedence"]]
     precedence += [[n_base - 1, join["index"]], [len(steps) - 2, join["index"]]]
     inversions = base_plan["cost"]["inversions"] + moving_plan["cost"]["inversions"] + (0 if up == "+z" else 1)
-    cost = plan_cost(asm, [step_operator(s) for s in steps], "+z", fixtures, params, inversions=inversions)
-    cost.pop("tools")
-    return {"plan": {
+    ops = [step_operator(s) for s in steps]
+    cost = plan_cost(asm, ops, "+z", list(meshes), params, inversions=inversions)
+    join["tool"], join["duration_s"] = cost.pop("tools")[-1], operator_seconds(ops[-1], params)
+    return Plan.from_data({
         "schema": base_plan["schema"], "assembly": asm.name, "source": asm.source, "units": "mm",
         "orientation": join_orientation, "steps": steps, "precedence": sorted(precedence),
         "subassemblies": {"name": asm.name, "parts": list(asm.names), "children": [
@@ -174,4 +177,4 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
                    "halves": [base_plan["search"], moving_plan["search"]]},
         "explanation": [f"subassemblies: {reason}"] + base_plan.get("explanation", [])
         + moving_plan.get("explanation", []),
-    }, "fixtures": fixtures}
+    }, asm.source, meshes)

@@ -17,6 +17,7 @@ from ..constants import tol
 from ..model.assembly import Assembly
 from ..model.loader import overlapping_pairs
 from ..modeler.protocol import Modeler
+from ..transforms import direction_name
 from .blocking import BlockingOracle, _key
 
 SCHEMA = "archimedes.relations/1"
@@ -46,7 +47,7 @@ class Group:
             a, b = self.split
             return (f"{{{names}}} cannot be taken apart one part at a time, but "
                     f"{{{', '.join(a)}}} separates from {{{', '.join(b)}}} along "
-                    f"{_fmt(self.direction)}: build them as two subassemblies")
+                    f"{direction_name(self.direction)}: build them as two subassemblies")
         return (f"{{{names}}} is interlocked: no translation along any candidate direction "
                 "separates any of its parts; it needs a non-translational motion "
                 "(or cannot be assembled)")
@@ -127,18 +128,6 @@ class Relations:
             "kernel": edges(self.kernel),
             "groups": [g.to_data() for g in self.groups],
         }
-
-
-def _fmt(d) -> str:
-    names = {(0.0, 0.0, 1.0): "+z", (0.0, 0.0, -1.0): "-z", (1.0, 0.0, 0.0): "+x",
-             (-1.0, 0.0, 0.0): "-x", (0.0, 1.0, 0.0): "+y", (0.0, -1.0, 0.0): "-y"}
-    key = tuple(round(float(x), 9) + 0.0 for x in d)
-    return names.get(key, "(" + ", ".join(f"{x:.3f}" for x in d) + ")")
-
-
-def direction_name(d) -> str:
-    """``+z``, ``-x``, ... for axis directions, else the vector."""
-    return _fmt(d)
 
 
 # --- building the relations -----------------------------------------------------------

@@ -99,7 +99,7 @@ class SimPart:
 class Cell:
     """The workcell scene and the robot's primitive actions."""
 
-    def __init__(self, comp, work_dir: Path, fixture_meshes: dict[str, tuple[np.ndarray, np.ndarray]]):
+    def __init__(self, comp, work_dir: Path):
         p = self.p = pybullet()
         with quiet_stdout():
             self.cid = p.connect(p.DIRECT)
@@ -120,13 +120,13 @@ class Cell:
         self.welded: dict[str, int] = {}
         self.lateral_corrections: list[dict] = []
         self.tcp_pose = (0.0, 0.0, 0.0, 0.0)
-        self.up_now = tuple(comp.plan["steps"][0]["orientation"]["up"]) if comp.plan["steps"] else (0.0, 0.0, 1.0)
+        self.up_now = comp.plan.steps[0].orientation.up if comp.plan.steps else (0.0, 0.0, 1.0)
         self.joints = (0.0, 0.0, 0.0, 0.0)
         self.observers = []
         p.resetSimulation(physicsClientId=self.cid)
         p.setGravity(0, 0, -G, physicsClientId=self.cid)
         p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.cid)
-        self._build_static(fixture_meshes)
+        self._build_static()
         self._build_parts()
         self._build_robot()
         self.set_tcp(*self._home())
@@ -182,7 +182,7 @@ class Cell:
         self._call(p.changeDynamics, body, -1, lateralFriction=0.5)
         return body
 
-    def _build_static(self, fixture_meshes):
+    def _build_static(self):
         import manifold3d as mf
 
         from ..model.csg import manifold_to_arrays
@@ -207,10 +207,11 @@ class Cell:
             v, f = manifold_to_arrays(kit)
             self._static_solid(v, f, (0.20, 0.26, 0.33))
         self.fixtures = {}
-        for fx in comp.plan["fixtures"]:
-            v, f = fixture_meshes[fx["name"]]
-            frame = comp.frame(tuple(fx["up"]))
-            self.fixtures[fx["name"]] = self._static_solid(apply(frame, v), f, (0.35, 0.55, 0.40))
+        for fx in comp.plan.fixtures:
+            if fx.vertices is None:
+                raise SimError(f"the plan's fixture {fx.name} has no solid (its STL file was not read)")
+            frame = comp.frame(fx.up)
+            self.fixtures[fx.name] = self._static_solid(apply(frame, fx.vertices), fx.faces, (0.35, 0.55, 0.40))
         # the tool rack: a rail with a post under each tool
         rack = np.array(self.cell.data["tool_changer"]["rack"], float)
         spacing = self.cell.data["tool_changer"]["spacing"]
@@ -724,8 +725,8 @@ class Cell:
             self._call(self.p.resetBasePositionAndOrientation, self.parts[name].body, pos, orn)
             self._call(self.p.resetBaseVelocity, self.parts[name].body, [0, 0, 0], [0, 0, 0])
         for fx, body in self.fixtures.items():
-            fdata = next(f for f in self.comp.plan["fixtures"] if f["name"] == fx)
-            if tuple(fdata["up"]) != tuple(up):
+            fdata = next(f for f in self.comp.plan.fixtures if f.name == fx)
+            if fdata.up != tuple(up):
                 self._call(self.p.resetBasePositionAndOrientation, body, [0, 0, -10.0], [0, 0, 0, 1])
         self.up_now = tuple(up)
 

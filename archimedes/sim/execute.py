@@ -68,8 +68,8 @@ class Runner:
         params = cell.cell.data
         self.max_speed = float(params["robot"].get("max_speed_mm_s", 2000.0))
         self.search_speed = float(params["force_sensor"]["search_speed_mm_s"])
-        self.plan_steps = {s["index"] + 1: s for s in self.comp.plan["steps"]}
-        self.brought = {p for s in self.comp.plan["steps"] if s["operator"] != "join" for p in s["moving"]}
+        self.plan_steps = {s.index + 1: s for s in self.comp.plan.steps}
+        self.brought = {p for s in self.comp.plan.steps if s.operator != "join" for p in s.moving}
         self.on_step_end = []
 
     # --- steps --------------------------------------------------------------------
@@ -78,11 +78,11 @@ class Runner:
         s = self.plan_steps.get(index)
         if s is None:
             raise SimError(f"the program marks step {index}, which the plan does not have")
-        self.current = StepLog(index, s["operator"], " ".join(s["moving"] or s["base"]), self.cell.time)
+        self.current = StepLog(index, s.operator, " ".join(s.items), self.cell.time)
         # at the station: what has been put there, and base parts no step brings
-        self.expected |= set(s["moving"]) | (set(s["base"]) - self.brought)
-        if s["operator"] == "join":
-            self.joined |= set(s["moving"]) | set(s["base"])
+        self.expected |= set(s.moving) | (set(s.base) - self.brought)
+        if s.operator == "join":
+            self.joined |= set(s.moving) | set(s.base)
 
     def end_step(self):
         """Settle, then judge the step just done: every part of the assembly so far

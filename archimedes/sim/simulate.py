@@ -18,10 +18,9 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from ..errors import InputError
 from ..fileio import atomic_write
+from ..planner.plan import Plan
 from .cell import Cell, SimError
 from .execute import Runner, StepFailed, run_sim_program
 from .program import parse_program
@@ -35,21 +34,22 @@ class Outcome:
     files: list[str]
 
 
-def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "sim",
+def simulate(plan: Plan, asm, modeler, cell_desc, params: dict, program: str = "sim",
              out_dir: Path | None = None, gif: Path | None = None, program_text: str | None = None,
-             fixtures: dict | None = None, frames: bool = True, cross_check: bool = True,
-             progress=None) -> Outcome:
+             frames: bool = True, progress=None, compilation=None) -> Outcome:
     """Simulate ``plan``; ``program_text`` is the program to run (generated from the plan
     when not given).
 
     ``frames`` writes the key frames and the animation into ``out_dir``; without it, a
     ``gif`` path given still gets the animation (the key frames are left out).
     ``progress(done, total, step)`` is called as each step ends (a
-    :class:`~archimedes.sim.execute.StepLog`)."""
+    :class:`~archimedes.sim.execute.StepLog`). The pictures are written here; the log
+    is the caller's to extend and write (:func:`write_log`). ``compilation`` is the
+    compiler's, when the caller has it (else it is made again from the plan)."""
     from ..compiler.compile import Compilation
     from ..compiler.skeleton import registry
 
-    comp = Compilation(plan, asm, modeler, cell_desc, params)
+    comp = compilation or Compilation(plan, asm, modeler, cell_desc, params)
     fed = sorted({s.feeder for s in comp.layout.slots.values() if s.feeder})
     if fed:
         raise InputError(f"the tray is too small to hold every part, so the layout presents identical parts "
@@ -62,14 +62,13 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
         program_text = "\n".join(target.generate(comp.actions(target))) + "\n"
     else:
         comp.actions(target)                      # the compilation's locations, for the log
-    meshes = fixtures or {}
     sim_cfg = cell_desc.data.get("simulation", {})
     with tempfile.TemporaryDirectory(prefix="archimedes-sim-") as work:
-        cell = Cell(comp, Path(work), meshes)
+        cell = Cell(comp, Path(work))
         try:
             runner = Runner(cell, float(sim_cfg.get("tolerance_mm", 0.5)), float(sim_cfg.get("tolerance_deg", 2.0)))
             if progress is not None:
-                total = len(plan["steps"])
+                total = len(plan.steps)
                 runner.on_step_end.append(lambda r, step: progress(len(r.steps), total, step))
             recorder = None
             if (frames and out_dir is not None) or gif is not None:
@@ -89,8 +88,6 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
             except SimError as exc:
                 failure = StepFailed(runner.current.index if runner.current else 0, str(exc))
             log = _log(plan, comp, cell, runner, program, failure)
-            if cross_check:
-                log["toppling_cross_check"] = toppling_cross_check(plan, asm, modeler, params, runner)
             files = []
             if recorder is not None:
                 files = recorder.write(out_dir, gif, keys=frames and out_dir is not None)
@@ -98,30 +95,14 @@ def simulate(plan: dict, asm, modeler, cell_desc, params: dict, program: str = "
             cell.close()
     verdict = _verdict(asm.name, program, runner, failure, log)
     log["verdict"] = verdict
-    if out_dir is not None:
-        path = Path(out_dir) / "log.json"
-        atomic_write(path, json.dumps(log, indent=2, sort_keys=True) + "\n")
-        files.insert(0, str(path))
     return Outcome(failure is None, verdict, log, files)
 
 
-def fixture_meshes(plan: dict, plan_dir: Path) -> dict:
-    """The plan's fixtures as meshes (design frame), read from the STL files beside it."""
-    import trimesh
-
-    out = {}
-    for f in plan["fixtures"]:
-        path = Path(plan_dir) / (f.get("stl") or f"{f['name']}.stl")
-        if not path.is_file():
-            raise InputError(f"the plan's fixture {f['name']} has no STL file here", str(path))
-        try:
-            mesh = trimesh.load_mesh(path)       # STL is a triangle soup: merge it
-        except Exception as exc:                 # trimesh raises many kinds on corrupt files
-            raise InputError(f"cannot read the fixture's mesh: {type(exc).__name__}: {exc}", str(path)) from None
-        if len(getattr(mesh, "faces", ())) == 0:
-            raise InputError("the fixture's mesh holds no triangles", str(path))
-        out[f["name"]] = (np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64))
-    return out
+def write_log(outcome: Outcome, out_dir: Path) -> None:
+    """Write the outcome's log as ``out_dir/log.json``, first of its files."""
+    path = Path(out_dir) / "log.json"
+    atomic_write(path, json.dumps(outcome.log, indent=2, sort_keys=True) + "\n")
+    outcome.files.insert(0, str(path))
 
 
 def _log(plan, comp, cell, runner, program, failure) -> dict:
@@ -129,7 +110,7 @@ def _log(plan, comp, cell, runner, program, failure) -> dict:
     final = runner.steps[-1].poses if runner.steps else {}
     worst_mm = max((v["position_mm"] for v in final.values()), default=0.0)
     worst_deg = max((v["angle_deg"] for v in final.values()), default=0.0)
-    return {"schema": "archimedes.simlog/1", "assembly": plan["assembly"], "program": program,
+    return {"schema": "archimedes.simlog/1", "assembly": plan.assembly, "program": program,
             "ok": failure is None, "failed_step": failure.step if failure else None,
             "reason": failure.reason if failure else None,
             "sim_time_s": round(cell.time, 3), "steps": steps,
@@ -145,54 +126,9 @@ def _log(plan, comp, cell, runner, program, failure) -> dict:
 def _verdict(name, program, runner, failure, log) -> str:
     if failure is not None:
         s = runner.plan_steps.get(failure.step)
-        what = f"{s['operator']} {' '.join(s['moving'] or s['base'])}" if s else "setup"
+        what = f"{s.operator} {' '.join(s.items)}" if s else "setup"
         return f"FAIL {name} ({program}): step {failure.step} ({what}): {failure.reason}"
     final = log["final"]
     return (f"OK {name} ({program}): {len(runner.steps)} steps, {len(final['parts'])} parts within "
             f"{runner.tol_mm:g} mm and {runner.tol_deg:g} deg of design (worst {final['worst_position_mm']:.3f} mm, "
             f"{final['worst_angle_deg']:.2f} deg), {log['sim_time_s']:.1f} s of cell time")
-
-
-def toppling_cross_check(plan, asm, modeler, params, runner) -> dict:
-    """Compare the toppling rule's verdict on each simulated state with the physics."""
-    from ..expert.evaluate import Evaluator
-    from ..relations import analyze
-
-    sequence = []
-    for s in plan["steps"]:
-        if s["operator"] == "weld":
-            sequence.append(f"weld:{s['weld']['name']}")
-        elif s["operator"] != "join":
-            sequence += [p for p in s["moving"] if p not in sequence]
-    from ..expert.evaluate import ORIENTATIONS
-
-    up = tuple(plan["steps"][0]["orientation"]["up"]) if plan["steps"] else (0.0, 0.0, 1.0)
-    orientation = next((k for k, v in ORIENTATIONS.items() if np.allclose(v, up)), "+z")
-    rel = analyze(asm, modeler)
-    fixtures = []
-    if plan["fixtures"]:
-        from ..planner.fixtures import FixtureDesign
-
-        fixtures = [FixtureDesign(f["name"], f["kind"], tuple(f["up"]), dict(f["pockets"]), tuple(f["holds"]))
-                    for f in plan["fixtures"]]
-    ev = Evaluator(asm, rel, modeler, params, fixtures=fixtures)
-    result = ev.evaluate(sequence, orientation, stop_at_failure=False)
-    toppled_by_rule = {}
-    for r in result.steps:
-        for inf in r.infeasible:
-            if inf["kind"] in ("toppling", "unsupported"):      # the toppling module's verdicts
-                toppled_by_rule[r.item] = inf["reason"]
-    rows, disagree = [], []
-    for log in runner.steps:
-        s = runner.plan_steps[log.index]
-        items = s["moving"] or s["base"]
-        rule_unstable = [p for p in items if p in toppled_by_rule]
-        fell = dict(sorted(log.moved_while_settling.items()))
-        kinds = set(fell.values())
-        row = {"step": log.index, "rule": "unstable" if rule_unstable else "stable",
-               "physics": "toppled" if "toppled" in kinds else "fell" if kinds else "stood", "moved": fell,
-               "rule_reason": "; ".join(toppled_by_rule[p] for p in rule_unstable)}
-        if bool(rule_unstable) != bool(fell):
-            disagree.append(row)
-        rows.append(row)
-    return {"steps": rows, "disagreements": disagree}

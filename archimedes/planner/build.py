@@ -1,0 +1,155 @@
+"""The plan data of a search outcome: the steps with their operators, tools, durations
+and explanations, the precedence DAG of the steps, the fixtures and the cost."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+
+from ..transforms import rotation_between
+from .cost import operator_seconds, plan_cost
+from .plan import NAMES, SCHEMA_ID, UPS, Plan
+
+
+def orientation_data(name: str) -> dict:
+    """``{name, up, rotation}``: rotation is world_from_design, taking ``up`` to +z."""
+    up = UPS[name]
+    if name == "-z":
+        rot = np.diag([1.0, -1.0, -1.0])      # half a turn about x
+    else:
+        rot = rotation_between(up, (0.0, 0.0, 1.0))
+    rot = np.round(rot, 12) + 0.0
+    return {"name": NAMES[name], "up": list(up), "rotation": rot.tolist()}
+
+
+def _explanations(evaluation, first: int, last: int) -> tuple[list[str], list[str]]:
+    """The rules that chose a step's operator: in sentences, and with their raw facts."""
+    words, facts = [], []
+    for s in evaluation.steps[first:last + 1]:
+        for f in s.firings:
+            if f.effects and not f.rule.startswith("reorder"):
+                words.append(f.sentence())
+                facts.append(f"{f.rule}: [{'; '.join(f.facts)}]")
+    return words, facts
+
+
+def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
+    """Which steps must precede which, so that steps with no path between them may run
+    at the same time. Step i comes before step j (i < j) when an item of i precedes an
+    item of j in the geometric order, when j builds on parts that i placed (its base), or
+    when either is a weld (the rules place welds between the steps around them: pins
+    before, covering parts after). The transitive reduction of that."""
+    closure = nx.transitive_closure_dag(items_order) if nx.is_directed_acyclic_graph(items_order) else items_order
+    owner = {}
+    for s in steps:
+        for item in s["_items"]:
+            owner[item] = s["index"]
+    g = nx.DiGraph()
+    g.add_nodes_from(s["index"] for s in steps)
+    for u, v in closure.edges:
+        if u in owner and v in owner and owner[u] != owner[v]:
+            a, b = sorted((owner[u], owner[v]))
+            g.add_edge(a, b)
+    placed_by = {p: s["index"] for s in steps for p in s["moving"]}
+    for s in steps:
+        for p in s["base"]:
+            if p in placed_by and placed_by[p] < s["index"]:
+                g.add_edge(placed_by[p], s["index"])
+        if s["operator"] == "weld":
+            for t in steps:
+                if t["index"] != s["index"]:
+                    g.add_edge(*sorted((t["index"], s["index"])))
+    red = nx.transitive_reduction(g)
+    return sorted([list(e) for e in red.edges])
+
+
+def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, subassembly: str = "main") -> Plan:
+    """The plan of a search outcome (one assembly in one orientation)."""
+    ev = outcome.evaluation
+    orient = orientation_data(outcome.orientation)
+    steps = []
+    for i, op in enumerate(ev.operators):
+        items = [ev.sequence[k] for k in range(op["first_step"], op["last_step"] + 1)]
+        fixture = None
+        for f in outcome.fixtures:
+            if f.kind == "nest" or set(f.holds) & set(op["parts"]):
+                fixture = f.name
+        weld = None
+        if op["kind"] == "weld":
+            weld = {"name": op["weld"], "surfaces": [list(p) for p in op["surfaces"]]}
+        words, facts = _explanations(ev, op["first_step"], op["last_step"])
+        steps.append({
+            "index": i,
+            "operator": op["kind"],
+            "moving": list(op["parts"]) if op["kind"] != "weld" else [],
+            "base": list(op["base"]) if op["kind"] != "weld" else list(op["parts"]),
+            "direction": list(op["direction"]) if op.get("direction") else None,
+            "orientation": orient,
+            "fixture": fixture,
+            "weld": weld,
+            "subassembly": subassembly,
+            "explanation": words,
+            "facts": facts,
+            "_items": items,
+        })
+    precedence = step_dag(items_order, steps)
+    for s in steps:
+        del s["_items"]
+    cost = plan_cost(asm, ev.operators, outcome.orientation, outcome.fixtures, params)
+    for s, op, tool in zip(steps, ev.operators, cost.pop("tools")):
+        s["tool"], s["duration_s"] = tool, operator_seconds(op, params)
+    plan = {
+        "schema": SCHEMA_ID,
+        "assembly": asm.name,
+        "source": asm.source,
+        "units": "mm",
+        "orientation": orient,
+        "steps": steps,
+        "precedence": precedence,
+        "subassemblies": {"name": asm.name, "parts": list(asm.names), "children": []},
+        "fixtures": [f.to_data() for f in outcome.fixtures],
+        "cost": cost,
+        "search": {
+            "nodes": outcome.nodes,
+            "solutions": outcome.solutions,
+            "exhaustive": outcome.exhaustive,
+            "first_feasible_cost": outcome.first_cost,
+            "best_cost": outcome.best_cost,
+            "improvement": (round(outcome.first_cost - outcome.best_cost, 3)
+                            if outcome.first_cost is not None and outcome.best_cost is not None else None),
+            "sequence": outcome.sequence,
+            "first_sequence": outcome.first_sequence,
+        },
+    }
+    for s in asm.subassemblies:
+        plan["subassemblies"]["children"].append({"name": s.name, "parts": list(s.parts), "children": []})
+    plan["explanation"] = order_explanation(outcome)
+    return Plan.from_data(plan, asm.source, fixture_meshes(outcome.fixtures))
+
+
+def fixture_meshes(fixtures) -> dict:
+    """``{name: STL bytes}`` of fixture designs, for :meth:`Plan.from_data`."""
+    return {f.name: f.stl_bytes() for f in fixtures}
+
+
+def order_explanation(outcome) -> list[str]:
+    """Why this order and these fixtures: the infeasibilities the search met, by kind."""
+    seen: dict[str, dict] = {}
+    count: dict[str, int] = {}
+    for f in outcome.failures:
+        seen.setdefault(f["kind"], f)
+        count[f["kind"]] = count.get(f["kind"], 0) + 1
+    lines = []
+    for kind in sorted(seen):
+        f = seen[kind]
+        lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")
+    for fx in outcome.fixtures:
+        if fx.kind == "nest":
+            lines.append(f"fixture {fx.name}: no order avoids parts through the support surface, upright "
+                         f"or inverted; its pockets take {', '.join(sorted(fx.pockets))}")
+        else:
+            lines.append(f"fixture {fx.name}: holds {', '.join(fx.holds)} upright, which would topple")
+    if outcome.first_cost is not None and outcome.best_cost is not None and outcome.best_cost < outcome.first_cost:
+        lines.append(f"order: of {outcome.solutions} complete plans found, this one costs "
+                     f"{outcome.best_cost:g} against {outcome.first_cost:g} for the first")
+    return lines

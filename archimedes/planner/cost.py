@@ -1,0 +1,71 @@
+"""The cost model of plans: operator durations, the tool each part needs, tool changes,
+inversions and fixtures, weighted by ``knowledge_base/planner.yaml``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def tool_for(asm, part: str, params: dict) -> str:
+    """The end effector for a part: the two-finger gripper when the part's width across
+    the table fits its jaws, else the vacuum gripper."""
+    g = params["tools"]["gripper"]
+    v = asm.parts[part].design_vertices
+    width = float(min(np.ptp(v[:, 0]), np.ptp(v[:, 1])))
+    return "gripper" if g["min_width_mm"] <= width <= g["max_width_mm"] else "vacuum"
+
+
+def operator_seconds(op: dict, params: dict) -> float:
+    d = params["durations"]
+    kind = op["kind"]
+    if kind == "weld":
+        return d["weld"] * max(1, len(op.get("surfaces") or ()))
+    if kind.startswith("multi-"):
+        single = kind[len("multi-"):]
+        return d[single] + d[kind] * (len(op["parts"]) - 1)
+    return d.get(kind, d["place"])
+
+
+def step_operator(step: dict) -> dict:
+    """A plan step as the operator record the cost model reads; a join of two
+    subassemblies costs as a placement of the moving one."""
+    return {"kind": "place" if step["operator"] == "join" else step["operator"],
+            "parts": step["moving"] or step["base"],
+            "surfaces": (step["weld"] or {}).get("surfaces", ())}
+
+
+def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None) -> dict:
+    """The cost breakdown of a plan's operators (seconds, and weighted counts)."""
+    w = params["planner"]
+    d = params["durations"]
+    tools = []
+    for op in ops:
+        tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params))
+    changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
+    inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
+    makespan = sum(operator_seconds(op, params) for op in ops) + changes * d["tool_change"] + inv * d["invert"]
+    regrasps = 0      # the grasp planner chooses presentations that need none (compiler)
+    total = (makespan + w["weight_inversion"] * inv + w["weight_fixture"] * len(fixtures)
+             + w["weight_tool_change"] * changes + w["weight_regrasp"] * regrasps)
+    return {"total": round(total, 3), "inversions": inv, "fixtures": len(fixtures),
+            "tool_changes": changes, "regrasps": regrasps, "makespan_s": round(makespan, 3),
+            "tools": tools, "weights": dict(w)}
+
+
+def estimate_ops(asm, steps: list[dict]) -> list[dict]:
+    """Single-step operators grouped as the ``operators_group_multi`` rule groups them
+    (consecutive identical insertions or onsertions along one direction); the search
+    ranks candidates with this, and the final plan takes the rule engine's grouping."""
+    out: list[dict] = []
+    for op in steps:
+        prev = out[-1] if out else None
+        if (prev and op["kind"] in ("insert", "onsert") and prev["kind"].endswith(op["kind"])
+                and op.get("signature") and op.get("signature") == prev.get("signature")
+                and op.get("direction") == prev.get("direction")):
+            prev = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
+            out[-1] = prev
+        else:
+            out.append(dict(op))
+    return out
+
+
