@@ -1,18 +1,20 @@
 # Part categories: the words the rules use for parts, each with its default material.
 # When an assembly does not name a part's category, archimedes infers it from the
 # geometry with the thresholds under `inference` (lengths in mm), and says so.
+# `vision: true`: the compiler has the camera locate a part of this category before it is
+# picked (parts that stand loose on the tray); the others wait in kit holes or feeders.
 categories:
   pin:      {material: steel,  description: slender round part slid or pressed into holes}
   shaft:    {material: steel,  description: slender round part that carries other parts}
-  disk:     {material: brass,  description: flat round part, often with holes}
-  cog:      {material: brass,  description: toothed wheel (modelled as stepped cylinders)}
+  disk:     {material: brass, vision: true,  description: flat round part, often with holes}
+  cog:      {material: brass, vision: true,  description: toothed wheel (modelled as stepped cylinders)}
   washer:   {material: steel,  description: thin flat ring}
   spacer:   {material: brass,  description: round tube that sets a distance}
   collar:   {material: steel,  description: short round part with a bore}
   bearing:  {material: steel,  description: ring that supports a shaft}
-  housing:  {material: aluminium, description: hollow part that encloses others}
-  cover:    {material: aluminium, description: plate that closes a housing}
-  plate:    {material: aluminium, description: flat part, not round}
+  housing:  {material: aluminium, vision: true, description: hollow part that encloses others}
+  cover:    {material: aluminium, vision: true, description: plate that closes a housing}
+  plate:    {material: aluminium, vision: true, description: flat part, not round}
   block:    {material: aluminium, description: compact part that fits no other category}
   link:     {material: steel,  description: closed ring of a chain}
 

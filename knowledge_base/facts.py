@@ -28,10 +28,9 @@ def sentence(fact) -> str:
 
 
 __all__ = [
-    "Part", "Dimensions", "Contact", "Fit", "BlockedAlong", "Entry", "AlignedHoles",
-    "WeldSeam", "WeldVisibility", "Welded", "OnTable", "Supported", "Column",
-    "BelowSupport", "State", "Orientation", "Fixture", "Operator", "Infeasible", "Reorder",
-    "Placed", "Param", "Chosen",
+    "Part", "Fit", "Entry", "AlignedHoles", "WeldSeam", "WeldVisibility", "Welded",
+    "Supported", "Column", "BelowSupport", "State", "Orientation", "Operator", "Infeasible",
+    "Reorder", "Placed", "Param", "Chosen",
 ]
 
 
@@ -72,30 +71,6 @@ class Part(Fact):
 
 
 
-class Dimensions(Fact):
-    """A part's height along the current up direction, its diameter across it (mm) and
-    its mass (g)."""
-
-    part = Field(str, mandatory=True)
-    height = Field(float, mandatory=True)
-    diameter = Field(float, mandatory=True)
-    mass = Field(float, default=0.0)
-
-    def sentence(self) -> str:
-        return f"{self['part']} is {self['height']:.3g} mm high and {self['diameter']:.3g} mm across"
-
-
-
-class Contact(Fact):
-    """Two parts touch in the assembled pose: ``kind`` is planar or cylindrical."""
-
-    a = Field(str, mandatory=True)
-    b = Field(str, mandatory=True)
-    kind = Field(str, mandatory=True)
-
-    def sentence(self) -> str:
-        return f"{self['a']} and {self['b']} touch ({self['kind']})"
-
 
 
 class Fit(Fact):
@@ -112,18 +87,6 @@ class Fit(Fact):
     def sentence(self) -> str:
         return (f"{self['part']} goes as a peg into the holes of {_and(self['others'])}" if self['role'] == "peg" else f"{self['part']} goes with its hole onto {_and(self['others'])}") + (", along the vertical" if self.get('vertical') else ", across the vertical")
 
-
-
-class BlockedAlong(Fact):
-    """At ``step`` the new part, moved along ``direction``, would hit placed part ``by``."""
-
-    step = Field(int, mandatory=True)
-    part = Field(str, mandatory=True)
-    by = Field(str, mandatory=True)
-    direction = Field(tuple, mandatory=True)
-
-    def sentence(self) -> str:
-        return f"{self['part']} moved along {_dir(self['direction'])} would hit {self['by']}"
 
 
 
@@ -190,15 +153,6 @@ class Welded(Fact):
     def sentence(self) -> str:
         return f"weld {self['weld']} is made"
 
-
-
-class OnTable(Fact):
-    """The part rests on the table (the support surface) in the current orientation."""
-
-    part = Field(str, mandatory=True)
-
-    def sentence(self) -> str:
-        return f"{self['part']} rests on the table"
 
 
 
@@ -272,17 +226,6 @@ class Orientation(Fact):
     def sentence(self) -> str:
         return f"the assembly stands {self['value']}"
 
-
-
-class Fixture(Fact):
-    """A fixture in the cell, and the parts it supports."""
-
-    name = Field(str, mandatory=True)
-    kind = Field(str, mandatory=True)
-    supports = Field(tuple, default=())
-
-    def sentence(self) -> str:
-        return f"fixture {self['name']} ({self['kind']}) supports {_and(self.get('supports') or ())}"
 
 
 

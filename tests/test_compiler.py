@@ -97,10 +97,12 @@ import json as _json
 
 from archimedes.compiler.compile import compile_plan
 from archimedes.compiler.skeleton import registry, render
-from archimedes.compiler.syntax import check_rapid, check_vplus
 from archimedes.expert import load_params
 from archimedes.modeler import ManifoldModeler
 from archimedes.planner import plan_assembly
+
+check_vplus = registry()["vplus"].check          # each target's own syntax check
+check_rapid = registry()["rapid"].check
 
 ACTIONS = ["header", "locations", "begin", "end", "place", "insert", "onsert", "multi-insert",
            "multi-onsert", "weld", "join", "tool_change", "vision", "invert"]

@@ -8,7 +8,7 @@ import pytest
 from archimedes.expert import Evaluator, load_params
 from archimedes.expert.docs import rules_page
 from archimedes.expert.engine import bundled_rules_dir
-from archimedes.expert.sequences import apply_reorder, invert, item_order, move_earliest, move_latest
+from archimedes.expert.sequences import invert, item_order, move_earliest, move_latest
 from archimedes.model import load_assembly
 from archimedes.modeler import ManifoldModeler
 from archimedes.relations import analyze
@@ -179,8 +179,6 @@ def test_reorderings_respect_the_precedence(wheel):
     assert late.index("pin_1") < late.index("wheel") and late.index("pin_1") > late.index("cog_4")
     inv = invert(GOOD, order)
     assert inv[0] == "washer" and inv.index("weld:disk_weld") > inv.index("base_disk")
-    new, orient = apply_reorder(GOOD, {"kind": "invert", "target": ""}, order, "+z")
-    assert orient == "-z" and new == inv
 
 
 # --- rules are files -------------------------------------------------------------------

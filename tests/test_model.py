@@ -89,7 +89,7 @@ def test_inch_units_are_converted(write):
 
 def test_categories_are_inferred_from_geometry():
     from archimedes.model.csg import build_shape, manifold_to_arrays
-    from archimedes.model.yamlio import Where
+    from archimedes.yamlio import Where
 
     def cat(spec):
         v, f = manifold_to_arrays(build_shape(spec, Where("t")))

@@ -12,7 +12,7 @@ from archimedes.model import load_assembly
 from archimedes.modeler import ManifoldModeler, Modeler
 from archimedes.modeler import geometry as g
 from archimedes.model.csg import build_shape, manifold_to_arrays
-from archimedes.model.yamlio import Where
+from archimedes.yamlio import Where
 
 
 def solid(spec):

@@ -16,11 +16,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..fileio import atomic_write
+from ..model.categories import known_categories
 from ..planner.plan import Plan
 from ..transforms import apply
-from ..viz.charts import gantt_svg, network_svg
 from .grasp import plan_grasp
-from .pert import one_robot, parts_needed_by, schedule
 from .skeleton import registry
 from .vision import features_of, precompute
 from .workcell import Workcell
@@ -28,7 +27,6 @@ from .workspace import TrayFull, layout_svg, plan_layout
 
 CLEAR = 30.0          # mm above a pick or place for approach and depart
 SEARCH_FROM = 3.0     # mm above a seat where a guarded move starts searching at low speed
-VISION_CATEGORIES = {"cog", "disk", "housing", "cover", "plate"}   # pins sit in kit holes
 
 
 def _short(name: str, limit: int) -> str:
@@ -39,8 +37,8 @@ def _short(name: str, limit: int) -> str:
 
 
 def _name(target, name: str) -> str:
-    """``name`` as the target may spell it (V+ names have at most 15 characters)."""
-    return _short(name, 15 if target.name == "vplus" else 32)
+    """``name`` as the target may spell it (at most its ``name_limit`` characters)."""
+    return _short(name, target.name_limit)
 
 
 def _loc_name(target, kind: str, part: str) -> str:
@@ -92,13 +90,14 @@ class Compilation:
         tools = self.params["tools"]
         # the tool the plan's cost model chose for each part is the grasp planner's first choice
         prefer = {p: s.tool for s in plan.steps if s.operator not in ("weld", "join") for p in s.moving}
+        located = {c for c, d in known_categories().items() if d.get("vision")}   # categories.yaml
         for p in self.order:
             part = asm.parts[p]
             pick = self._pick(p)
             place = self._place(p)
             self.grasps[p] = plan_grasp(part, up_of[p], modeler, self.robot, self.tcp, pick, place,
                                         tools, prefer=prefer.get(p))
-            if part.category in VISION_CATEGORIES:
+            if part.category in located:
                 self.fits[p] = precompute(p, features_of(part))
         self._share_fits()
 
@@ -198,9 +197,7 @@ class Compilation:
             body += self._part_moves(target, s.operator, s.index, list(s.moving), s.base, loc, tool)
         out.append({"action": "locations", "locations": [
             {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
-             # V+'s TRANS(x, y, z, 0, 180, r) points the tool down turned by -r about the cell's z
-             "roll": f"{-yaw + 0.0:.3f}",
-             "q": _quat_down(yaw)} for n, (x, y, z, yaw) in locs.items()]})
+             **target.location(x, y, z, yaw)} for n, (x, y, z, yaw) in locs.items()]})
         fits = [{"part": parts[0], "parts": _several(parts), "fit": _name(target, f"fit_{parts[0]}"),
                  "n": 2 * len(f.nominal),
                  "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
@@ -298,14 +295,6 @@ def _several(parts: list[str], shown: int = 4) -> str:
     return head if len(parts) <= shown else f"{head} and {len(parts) - shown} more"
 
 
-def _quat_down(yaw_deg: float) -> str:
-    """Quaternion (w, x, y, z) of a tool pointing down (180 deg about x), turned by yaw."""
-    h = np.radians(yaw_deg) / 2
-    # q = qz(yaw) * qx(pi)
-    w, x, y, z = 0.0, np.cos(h), np.sin(h), 0.0
-    return f"{w:.6f},{x:.6f},{y:.6f},{z:.6f}"
-
-
 def compile_plan(plan: Plan, asm, modeler, cell: Workcell, params: dict, target_names, out_dir,
                  extra_target_dirs=()) -> dict:
     """Compile ``plan`` for each named target into ``out_dir``; returns a summary."""
@@ -322,9 +311,9 @@ def compile_plan(plan: Plan, asm, modeler, cell: Workcell, params: dict, target_
     written = {}
     for name in target_names:
         target = reg[name]
-        if target.generator == "pert":
-            written[name] = write_pert(plan, params, {s.index: comp.tool_of_step(s) for s in plan.steps},
-                                       out_dir / name)
+        if target.writes_files:                 # a target of files, not a program (pert)
+            written[name] = target.write(plan, params, {s.index: comp.tool_of_step(s) for s in plan.steps},
+                                         out_dir / name)
             continue
         lines = list(target.generate(comp.actions(target)))
         path = out_dir / f"{comp.asm.name}.{target.extension}"
@@ -341,56 +330,3 @@ def compile_plan(plan: Plan, asm, modeler, cell: Workcell, params: dict, target_
     atomic_write(out_dir / "layout.svg", layout_svg(comp.layout, names, comp.robot.link_1 + comp.robot.link_2,
                                                     comp.robot.base, f"{asm.name}: workspace layout"))
     return {"targets": written, "layout": [str(layout), str(out_dir / "layout.svg")], "compilation": comp}
-
-
-def write_pert(plan: Plan, params: dict, tools: dict[int, str], out_dir: Path) -> list[str]:
-    """The production-planning target: the precedence schedule with its critical path
-    (as many robots as the precedence allows, no tool changes), the one-robot schedule
-    (the plan's order with its tool changes and turns, ``tools``: step -> tool), and when
-    each part is needed."""
-    import csv
-    import io
-
-    durations = {s.index: s.duration_s for s in plan.steps}
-    sched = schedule(durations, plan.precedence)
-    needed = parts_needed_by(plan.steps, sched)
-    rows = []
-    for s in plan.steps:
-        i = s.index
-        rows.append({"step": i, "operator": s.operator, "parts": " ".join(s.items),
-                     "duration_s": durations[i], "earliest_start": sched.earliest_start[i],
-                     "earliest_finish": sched.earliest_finish[i], "latest_start": sched.latest_start[i],
-                     "latest_finish": sched.latest_finish[i], "slack": round(sched.slack(i), 6),
-                     "critical": i in sched.critical_path})
-    buf = io.StringIO()
-    writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["step"], lineterminator="\n")
-    writer.writeheader()
-    writer.writerows(rows)
-    d = params["durations"]
-    robot = one_robot([s.index for s in plan.steps], durations, tools, {s.index: s.orientation.up for s in plan.steps},
-                      {r["step"]: (r["operator"], r["parts"]) for r in rows}, d["tool_change"], d["invert"])
-    robot_s = robot[-1]["earliest_finish"] if robot else 0.0
-    files = {"schedule.csv": buf.getvalue(),
-             "schedule.json": json.dumps({"makespan_s": sched.makespan, "critical_path": sched.critical_path,
-                                          "steps": rows, "parts_needed_by_s": needed,
-                                          "one_robot": {"makespan_s": robot_s, "tasks": robot}},
-                                         indent=2, sort_keys=True) + "\n"}
-    mermaid = ["gantt", f"    title {plan.assembly}: assembly schedule", "    dateFormat X", "    axisFormat %s"]
-    for r in rows:
-        tag = "crit, " if r["critical"] else ""
-        mermaid.append(f"    step {r['step']} {r['operator']} : {tag}s{r['step']}, {r['earliest_start']:g}, {r['duration_s']:g}s")
-    files["gantt.mmd"] = "\n".join(mermaid) + "\n"
-    out = []
-    for name, text in files.items():
-        atomic_write(out_dir / name, text)
-        out.append(str(out_dir / name))
-    # the critical path's length: steps run at the same time where the precedence
-    # allows, and tool changes are not counted; one robot takes robot_s
-    span = f"critical path {sched.makespan:g} s"
-    atomic_write(out_dir / "gantt.svg", gantt_svg(rows, f"{plan.assembly}: precedence schedule, {span} "
-                                                        f"(one robot: {robot_s:g} s, robot.svg)"))
-    atomic_write(out_dir / "robot.svg", gantt_svg(robot, f"{plan.assembly}: one robot, {robot_s:g} s",
-                                                  "time (s); grey: tool changes and turns of the work"))
-    atomic_write(out_dir / "pert.svg", network_svg(rows, plan.precedence, sched.critical_path,
-                                                   f"{plan.assembly}: PERT network, {span} (red)"))
-    return out + [str(out_dir / f) for f in ("gantt.svg", "robot.svg", "pert.svg")]

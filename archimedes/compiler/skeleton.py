@@ -1,7 +1,13 @@
 """Skeleton expansion: the compiler's macro step (paper §V).
 
 A target is a folder: ``target.yaml`` (its name, file extension, how a location name is
-spelt) and one skeleton per action, ``<action>.tmpl``. A skeleton is text with
+spelt, how long a name may be) and one skeleton per action, ``<action>.tmpl``; and,
+where text templates cannot say it, ``hook.py`` with any of ``location(x, y, z, yaw)``
+(fields a location's skeleton needs beyond ``name``, ``x``, ``y``, ``z`` and ``yaw``,
+such as an angle convention), ``check(text)`` (the syntax check of what the skeletons
+emit: ``(errors, locations)``) and ``write(plan, params, tools, out_dir)`` (a target of
+files rather than a program, as ``pert``). A hook is Python, run as the target is used,
+like a rule file. A skeleton is text with
 ``{{name}}`` fields and ``{{#list}} ... {{/list}}`` sections repeated for each item of a
 list (an item's fields, then the enclosing ones, fill the fields inside). The generator
 yields the program's lines; a writer puts them in a file. Adding a target is adding a
@@ -14,7 +20,7 @@ import re
 from pathlib import Path
 
 from ..errors import InputError
-from ..model.yamlio import Where, check_keys, read_yaml
+from ..yamlio import Where, check_keys, read_yaml
 
 SECTION = re.compile(r"{{#(\w+)}}(.*?){{/\1}}", re.S)
 FIELD = re.compile(r"{{(\w+)}}")
@@ -48,14 +54,44 @@ class Target:
         self.folder = Path(folder)
         data = read_yaml(self.folder / "target.yaml")
         where = Where(self.folder / "target.yaml")
-        check_keys(data, {"name", "description", "extension", "generator", "location_name", "comment"},
+        check_keys(data, {"name", "description", "extension", "location_name", "comment", "name_limit"},
                    where.at(data), {"name", "extension"})
         self.name = str(data["name"])
         self.extension = str(data["extension"])
-        self.generator = str(data.get("generator", "skeleton"))
         self.description = str(data.get("description", ""))
         self.location_name = str(data.get("location_name", "{kind}_{part}"))
         self.comment = str(data.get("comment", "#"))
+        self.name_limit = data.get("name_limit", 32)
+        if not isinstance(self.name_limit, int) or isinstance(self.name_limit, bool) or self.name_limit < 8:
+            raise where.at(data, "name_limit").error("name_limit must be a whole number of characters, 8 or more")
+        self._hook = None
+
+    # --- the hook ---------------------------------------------------------------------
+    @property
+    def hook(self):
+        """The folder's ``hook.py`` as a module, or ``None``."""
+        if self._hook is None:
+            path = self.folder / "hook.py"
+            self._hook = _load_hook(self.name, path) if path.is_file() else False
+        return self._hook or None
+
+    def location(self, x: float, y: float, z: float, yaw: float) -> dict:
+        fn = getattr(self.hook, "location", None)
+        return fn(x, y, z, yaw) if fn else {}
+
+    @property
+    def writes_files(self) -> bool:
+        return hasattr(self.hook, "write")
+
+    def write(self, plan, params: dict, tools: dict, out_dir: Path) -> list[str]:
+        return self.hook.write(plan, params, tools, out_dir)
+
+    def check(self, text: str) -> tuple[list[str], dict]:
+        """The target's syntax check of a program: ``(errors, locations)``."""
+        fn = getattr(self.hook, "check", None)
+        if fn is None:
+            raise InputError(f"target '{self.name}' has no syntax check (hook.py: check)", str(self.folder))
+        return fn(text)
 
     def skeleton(self, action: str) -> str:
         path = self.folder / f"{action}.tmpl"
@@ -71,6 +107,18 @@ class Target:
             text = render(self.skeleton(action["action"]), action, f"{self.folder.name}/{action['action']}.tmpl")
             for line in text.splitlines():
                 yield line.rstrip()
+
+
+def _load_hook(target: str, path: Path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(f"archimedes_target_{target}", path)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:      # a target folder is user data: its failure is named
+        raise InputError(f"the target's hook failed to load: {type(exc).__name__}: {exc}", str(path)) from None
+    return module
 
 
 def targets_dir() -> Path:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..model.yamlio import Where, check_keys, read_yaml
+from ..yamlio import Where, check_keys, read_yaml
 from ..resources import data_dir
 
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import InputError
-from ..model.yamlio import Where, check_keys, read_yaml
 from ..resources import data_dir
+from ..yamlio import Where, check_keys, read_yaml
 
 KEYS = {"disabled_rules", "rules", "toppling", "welder", "tools", "durations", "planner"}
 

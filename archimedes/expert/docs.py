@@ -1,10 +1,12 @@
-"""The rules page: every rule with its module, condition and parameters."""
+"""The rules page: every rule with its module, condition and parameters, and every fact
+the planner declares for the rules to match."""
 
 from __future__ import annotations
 
 import inspect
 import re
 
+from ..knowledge_base import facts as fact_types
 from ..knowledge_base.facts import Param
 from .engine import all_rules
 
@@ -34,4 +36,13 @@ def rules_page(extra_dirs=()) -> str:
         lines.append(" ".join(doc.split()) + "\n")
         if params:
             lines.append("Parameters: " + ", ".join(f"`{p}`" for p in sorted(set(params))) + "\n")
+    lines.append("## The facts\n")
+    lines.append("What the planner declares for each candidate step (`knowledge_base/facts.py`), and the "
+                 "conclusions rules declare; a rule matches these and nothing else. "
+                 "`--explain` writes each in a sentence of its own.\n")
+    for name in fact_types.__all__:
+        cls = getattr(fact_types, name)
+        fields = ", ".join(f"`{k}`" for k in cls.__fields__ if not k.startswith("_"))
+        lines.append(f"### `{name}`({fields})\n")
+        lines.append(" ".join(inspect.cleandoc(cls.__doc__ or "").split()) + "\n")
     return "\n".join(lines).rstrip() + "\n"

@@ -90,13 +90,6 @@ class BaseEngine(KnowledgeEngine):
         self.running = False
 
     # --- helpers for rule bodies ------------------------------------------------------
-    def param(self, section: str, key: str):
-        try:
-            return self.params[section][key]
-        except KeyError:
-            raise InputError(f"rule parameter '{section}.{key}' is not set in knowledge_base/",
-                             self._current.rule if self._current else None) from None
-
     def record(self, fact):
         """Declare a conclusion and note it on the running firing's explanation."""
         self.declare(fact)

@@ -46,16 +46,3 @@ def invert(seq: list[str], order: nx.DiGraph) -> list[str]:
         needs.add_edges_from((u, w) for u in order.predecessors(w)) if w in order else None
         out = move_earliest(out + [w], w, needs)
     return out
-
-
-def apply_reorder(seq: list[str], suggestion: dict, order: nx.DiGraph, orientation: str):
-    """The new (sequence, orientation) a Reorder suggestion derives."""
-    kind = suggestion["kind"]
-    if kind == "invert":
-        flipped = {"+z": "-z", "-z": "+z", "+x": "-x", "-x": "+x", "+y": "-y", "-y": "+y"}[orientation]
-        return invert(seq, order), flipped
-    if kind == "earliest":
-        return move_earliest(seq, suggestion["target"], order), orientation
-    if kind == "latest":
-        return move_latest(seq, suggestion["target"], order), orientation
-    raise ValueError(f"unknown reordering '{kind}'")

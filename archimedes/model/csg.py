@@ -27,7 +27,7 @@ import manifold3d as mf
 
 from ..constants import tol
 from ..transforms import pose, rotation_between
-from .yamlio import Where, check_keys, number, vector
+from ..yamlio import Where, check_keys, number, vector
 
 PRIMITIVES = ("stepped_cylinder", "cylinder", "box", "extrusion", "union", "difference", "intersection")
 MODIFIERS = ("holes", "translate", "rotate")

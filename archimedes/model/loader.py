@@ -32,7 +32,8 @@ from ..resources import data_dir, knowledge
 from ..transforms import pose
 from .assembly import Assembly, Part, Subassembly, Weld
 from .categories import default_material, infer_category, known_categories, shape_summary
-from .yamlio import Where, check_keys, number, read_yaml, vector
+from ..boxes import overlapping_pairs
+from ..yamlio import Where, check_keys, number, read_yaml, vector
 
 TOP_KEYS = {"assembly", "units", "description", "scene", "parts", "subassemblies", "welds"}
 PART_KEYS = {"name", "category", "material", "shape", "mesh", "dxf", "pose", "color"}
@@ -328,22 +329,6 @@ def _validate(asm: Assembly, check_interference: bool) -> None:
                 f"parts '{a}' and '{b}' interpenetrate in the assembled pose "
                 f"({vol:.4g} mm^3 in common; at most {tol.interference:g} mm^3 is allowed)",
                 asm.source)
-
-
-def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int, int]]:
-    """Index pairs whose boxes ``(n, 2, 3)``, each grown by ``margin`` on every side,
-    overlap (sort and sweep on x), ascending."""
-    boxes = np.asarray(boxes, float)
-    order = np.argsort(boxes[:, 0, 0], kind="stable")
-    lo, hi = boxes[order, 0] - margin, boxes[order, 1] + margin
-    # the boxes starting (in x) before box k ends: a run right after k in this order
-    ends = np.searchsorted(lo[:, 0], hi[:, 0], side="right")
-    out = []
-    for k in range(len(order)):
-        j = np.arange(k + 1, ends[k])
-        j = j[np.all(lo[j] <= hi[k], axis=1) & np.all(lo[k] <= hi[j], axis=1)]
-        out += [(min(a, b), max(a, b)) for a, b in zip([int(order[k])] * len(j), order[j].tolist())]
-    return sorted(out)
 
 
 def interpenetrations(asm: Assembly) -> list[tuple[str, str, float]]:

@@ -7,7 +7,7 @@ import numpy as np
 
 from ..constants import tol
 from ..model.assembly import Assembly
-from ..model.loader import overlapping_pairs
+from ..boxes import overlapping_pairs
 from .protocol import Modeler
 
 

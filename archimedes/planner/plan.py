@@ -254,7 +254,7 @@ class Plan:
     @classmethod
     def read(cls, path) -> "Plan":
         """A plan file (.yaml or .json) and its fixtures' STL files beside it."""
-        from ..model.yamlio import read_yaml
+        from ..yamlio import read_yaml
 
         path = Path(path)
         if path.suffix.lower() == ".json":

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..model.yamlio import check_keys, read_yaml
+from ..yamlio import check_keys, read_yaml
 
 
 def parse_split(text: str, names: list[str]) -> list[list[str]]:
@@ -19,7 +19,7 @@ def parse_split(text: str, names: list[str]) -> list[list[str]]:
 def read_answers(path: str | Path, names: list[str]) -> list[list[str]]:
     """An answers file: ``split: [A, B, C]`` (the first subassembly)."""
     data = read_yaml(Path(path))
-    from ..model.yamlio import Where
+    from ..yamlio import Where
 
     where = Where(path)
     check_keys(data, {"split"}, where.at(data), {"split"})

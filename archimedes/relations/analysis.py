@@ -15,7 +15,7 @@ import numpy as np
 
 from ..constants import tol
 from ..model.assembly import Assembly
-from ..model.loader import overlapping_pairs
+from ..boxes import overlapping_pairs
 from ..modeler.protocol import Modeler
 from ..transforms import direction_name
 from .blocking import BlockingOracle, _key

@@ -26,7 +26,7 @@ def template(name: str) -> str:
 @lru_cache(maxsize=None)
 def knowledge(name: str) -> dict:
     """A YAML file of ``knowledge_base/`` as plain data."""
-    from ..model.yamlio import read_yaml
+    from ..yamlio import read_yaml
 
     path = data_dir("knowledge_base") / f"{name}.yaml"
     data = read_yaml(path)

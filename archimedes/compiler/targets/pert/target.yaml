@@ -1,4 +1,3 @@
 name: pert
 description: production planning - schedule, critical path, slack and when each part is needed
 extension: csv
-generator: pert

@@ -3,3 +3,4 @@ description: ABB RAPID for an IRB 910SC-class SCARA (robtargets, MoveL, SearchL 
 extension: mod
 comment: "!"
 location_name: "{kind}_{part}"
+name_limit: 32

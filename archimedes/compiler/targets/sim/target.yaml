@@ -3,3 +3,4 @@ description: the program the pybullet workcell executes (the modern counterpart 
 extension: sim
 comment: "#"
 location_name: "{kind}_{part}"
+name_limit: 32

@@ -3,3 +3,4 @@ description: Adept V+ for the Adept Two SCARA (locations, motions, guarded moves
 extension: v2
 comment: ";"
 location_name: "{kind}.{part}"
+name_limit: 15            # V+ names: a letter, then at most 14 letters, digits, '.' or '_'

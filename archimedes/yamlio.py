@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from ..errors import InputError
+from .errors import InputError
 
 
 class Node(dict):
