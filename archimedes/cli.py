@@ -191,7 +191,7 @@ def cmd_plan(args) -> int:
     plan = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
                          discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
     if args.out:
-        plan = plan.write(args.out)
+        plan = plan.to_file(args.out)
     print(format_plan(plan, args.explain))
     if args.out:
         print(f"wrote {args.out}" + "".join(f", {f.stl}" for f in plan.fixtures if f.stl))
@@ -205,7 +205,7 @@ def format_plan(plan, explain: str | None = None) -> str:
 def _read_plan(path: str):
     from .planner.plan import Plan
 
-    return Plan.read(path)
+    return Plan.from_file(path)
 
 
 def _compile(plan, asm, args, out_dir, targets):
@@ -299,7 +299,7 @@ def cmd_simulate(args) -> int:
     from dataclasses import replace
 
     from .errors import InputError
-    from .pipeline import compile_plan
+    from .pipeline import Program, compile_plan
 
     src = Path(args.plan)
     plan_file = src / "plan.yaml" if src.is_dir() else src
@@ -308,12 +308,18 @@ def cmd_simulate(args) -> int:
     plan = _read_plan(str(plan_file))
     asm = _plan_assembly(plan, plan_file, args.assembly)
     _, _, params = _rules_setup(args)
-    # the compilation the programs were made with (the same layout, grasps and fits)
-    program = compile_plan(plan, asm, args.workcell, [args.program], params=params)
-    ext = {"sim": "sim", "vplus": "v2"}[args.program]
-    program_file = plan_file.parent / f"{asm.name}.{ext}"
-    if program_file.is_file():                    # the program as written, which may have been edited
-        program = replace(program, texts={**program.texts, args.program: program_file.read_text(encoding="utf-8")})
+    if src.is_dir() and (src / "layout.json").is_file():
+        # a run folder: its programs as written (edited, perhaps), checked against their layout
+        program = Program.from_file(src, asm, args.workcell, params, plan=plan)
+        if args.program not in program.texts:
+            raise InputError(f"the folder holds no {args.program} program", str(src))
+    else:
+        # a plan: compiled here for the program it needs (a program file beside it is run as it is)
+        program = compile_plan(plan, asm, args.workcell, [args.program], params=params)
+        ext = {"sim": "sim", "vplus": "v2"}[args.program]
+        program_file = plan_file.parent / f"{asm.name}.{ext}"
+        if program_file.is_file():
+            program = replace(program, texts={**program.texts, args.program: program_file.read_text(encoding="utf-8")})
     out = Path(args.out) if args.out else plan_file.parent / ("sim" if args.program == "sim" else f"sim-{args.program}")
     result = _simulate(program, args, args.program, out, Path(args.gif) if args.gif else None)
     print(result.verdict)

@@ -14,7 +14,7 @@ simulated state beside the physics') is done here, with the simulator's states.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -26,13 +26,22 @@ __all__ = ["Program", "SimulationResult", "compile_plan", "load_assembly", "plan
            "simulate_program"]
 
 
+PROGRAM_SCHEMA = "archimedes.program/1"
+
+
 @dataclass(frozen=True)
 class Program:
     """A compiled plan: each target's program text (``texts``: target -> text; the
     ``pert`` target writes files only), the workspace layout, grasps, vision fits and
     locations the programs use (``layout``, as ``layout.json`` holds them), and what the
     simulator needs to execute them (the compilation, the assembly and its modeler, the
-    workcell and the parameters)."""
+    workcell and the parameters).
+
+    ``to_data()`` is its plain data (the plan's, the texts and the layout);
+    ``from_data`` and ``from_file`` (a folder ``compile --out`` or ``run`` wrote) take it
+    back for an assembly, compiling the plan again for what the simulator needs and
+    refusing a program whose layout this compilation does not reproduce (another
+    workcell, or another version of archimedes)."""
 
     plan: object
     texts: dict[str, str]
@@ -43,6 +52,52 @@ class Program:
     modeler: object = field(default=None, repr=False, compare=False)
     workcell: object = field(default=None, repr=False, compare=False)
     params: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def to_data(self) -> dict:
+        return {"schema": PROGRAM_SCHEMA, "plan": self.plan.to_data(), "texts": dict(sorted(self.texts.items())),
+                "layout": self.layout}
+
+    @classmethod
+    def from_data(cls, data, assembly, workcell=None, params: dict | None = None, where: str = "program",
+                  plan=None) -> "Program":
+        from .errors import InputError
+        from .planner.plan import Plan
+
+        if not isinstance(data, dict) or data.get("schema") != PROGRAM_SCHEMA:
+            raise InputError(f"not an {PROGRAM_SCHEMA} program", where)
+        texts, layout = data.get("texts"), data.get("layout")
+        if not (isinstance(texts, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in texts.items())
+                and isinstance(layout, dict)):
+            raise InputError("a program's texts are target: text, and its layout a mapping", where)
+        plan = plan if plan is not None else Plan.from_data(data.get("plan"), where)
+        program = compile_plan(plan, assembly, workcell, [t for t in texts if t != "pert"], params=params)
+        if _read_json_text(layout) != program.layout:
+            raise InputError("the program's layout is not what compiling its plan for this workcell gives "
+                             "(another workcell, or another version of archimedes): compile it again", where)
+        return replace(program, texts=dict(texts))
+
+    @classmethod
+    def from_file(cls, folder, assembly, workcell=None, params: dict | None = None, plan=None) -> "Program":
+        """The program a ``compile --out`` or ``run`` folder holds: its plan (and the
+        fixtures' STL files; or ``plan``, already read from there), ``layout.json`` and
+        the programs of the targets found."""
+        from .compiler.skeleton import registry
+        from .errors import InputError
+        from .planner.plan import Plan
+
+        folder = Path(folder)
+        plan = plan if plan is not None else Plan.from_file(folder / "plan.yaml")
+        try:
+            layout = _read_json(folder / "layout.json")
+        except (OSError, ValueError) as exc:
+            raise InputError(f"cannot read the program's layout: {exc}", str(folder / "layout.json")) from None
+        texts = {}
+        for name, target in registry().items():
+            path = folder / f"{plan.assembly}.{target.extension}"
+            if not target.writes_files and path.is_file():
+                texts[name] = path.read_text(encoding="utf-8")
+        return cls.from_data({"schema": PROGRAM_SCHEMA, "texts": texts, "layout": layout}, assembly, workcell,
+                             params, str(folder), plan=plan)
 
 
 @dataclass(frozen=True)
@@ -73,7 +128,7 @@ def compile_plan(plan, asm, workcell=None, targets=None, out=None, params: dict 
                  extra_target_dirs=()) -> Program:
     """Stage 5: compile ``plan`` for ``targets`` (default: every registered target)
     on ``workcell`` (default ``knowledge_base/workcell.yaml``). The programs are written
-    into ``out`` when given (the plan is not: ``plan.write``), else into a scratch folder
+    into ``out`` when given (the plan is not: ``plan.to_file``), else into a scratch folder
     that is removed."""
     import tempfile
 
@@ -132,7 +187,7 @@ def plan_and_compile(asm, out, params: dict, rule_dirs=(), disabled=(), budget: 
         return modelers[a.name]
 
     plan = plan_assembly(asm, params, rule_dirs, disabled, budget, clock=clock, open_modeler=open_modeler)
-    plan = plan.write(Path(out) / "plan.yaml")
+    plan = plan.to_file(Path(out) / "plan.yaml")
     program = None
     if targets:
         with stage_of(clock)("compile"):
@@ -182,3 +237,10 @@ def _read_json(path) -> dict:
     import json
 
     return json.loads(Path(path).read_text(encoding="utf-8"))
+
+
+def _read_json_text(data) -> dict:
+    """``data`` as JSON gives it back (tuples become lists, keys strings)."""
+    import json
+
+    return json.loads(json.dumps(data))

@@ -95,7 +95,7 @@ print("\n".join(ev.explain()[-6:]))
 import archimedes
 
 plan = archimedes.plan_assembly(asm)
-plan.write(work / "plan.yaml")                   # and the nest plate's STL beside it
+plan = plan.to_file(work / "plan.yaml")            # and the nest plate's STL beside it
 print(plan.text())
 
 # %% [markdown]

@@ -258,6 +258,14 @@ def test_grasps_need_no_regrasp_and_use_the_planned_tools(compiled):
     assert grasps["pin_1"].kit_hole            # slender pins wait in kit holes (paper §VI)
 
 
+def test_the_cost_model_and_the_grasp_planner_choose_the_same_tool(compiled):
+    _, plan, _, result = compiled
+    grasps = result["compilation"].grasps
+    chosen = {(p, s.tool) for s in plan.steps if s.operator not in ("weld", "join") for p in s.moving}
+    assert chosen and chosen == {(p, grasps[p].tool) for p, _ in chosen}
+    assert {tool for _, tool in chosen} == {"gripper", "vacuum"}
+
+
 def test_compiling_is_deterministic(compiled, tmp_path):
     asm, plan, out, _ = compiled
     params = load_params()

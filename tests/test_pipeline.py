@@ -35,8 +35,8 @@ def test_a_plan_round_trips_through_its_data_and_its_files(wheel, tmp_path):
     assert Plan.from_data(data).to_data() == data
     assert Plan.from_data(json.loads(json.dumps(data))) == plan
     for name in ("plan.yaml", "plan.json"):
-        written = plan.write(tmp_path / name)
-        back = Plan.read(tmp_path / name)
+        written = plan.to_file(tmp_path / name)
+        back = Plan.from_file(tmp_path / name)
         assert back == written and back.to_data() == written.to_data()
         assert back.fixtures[0].stl_data == (tmp_path / "nest_plate.stl").read_bytes()
         assert (back.fixtures[0].vertices == written.fixtures[0].vertices).all()
@@ -79,3 +79,26 @@ def test_a_plain_import_loads_no_stage():
     code = "import sys, archimedes; print(' '.join(m for m in sys.modules if m.startswith('archimedes.')))"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           check=True).stdout.split() == []
+
+
+def test_a_program_round_trips_and_refuses_another_workcell(wheel, tmp_path):
+    from archimedes.compiler.workcell import load_workcell
+    from archimedes.errors import InputError
+    from archimedes.resources import data_dir
+
+    asm, plan = wheel
+    plan = plan.to_file(tmp_path / "plan.yaml")
+    program = archimedes.compile_plan(plan, asm, out=tmp_path)
+    data = json.loads(json.dumps(program.to_data()))
+    back = archimedes.Program.from_data(data, asm)
+    assert back.texts == program.texts and back.layout == program.layout
+    assert back.to_data() == program.to_data()
+    on_disk = archimedes.Program.from_file(tmp_path, asm)
+    assert on_disk.texts == program.texts and on_disk.plan == plan
+    # another tray moves the slots: the programs no longer fit this compilation
+    other = tmp_path / "cell.yaml"
+    other.write_text((data_dir("knowledge_base") / "workcell.yaml").read_text()
+                     .replace("corner: [250.0, 250.0, 0.0]", "corner: [260.0, 250.0, 0.0]"))
+    load_workcell(other)
+    with pytest.raises(InputError, match="layout is not what compiling its plan"):
+        archimedes.Program.from_file(tmp_path, asm, workcell=other)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..transforms import rotation_between
+from ..model.grasping import candidates
 
 
 @dataclass(frozen=True)
@@ -34,33 +34,6 @@ class Grasp:
         return {"part": self.part, "tool": self.tool, "up": list(self.up), "width": round(self.width, 4),
                 "grip_depth": round(self.grip_depth, 4), "stability_deg": round(self.stability_deg, 3),
                 "kit_hole": self.kit_hole, "dexterity": round(self.dexterity, 1), "regrasp": self.regrasp}
-
-
-def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
-    """(tool, width or area, grip depth) for the grasps the part's top allows."""
-    u = np.asarray(up, float)
-    v = part.design_vertices
-    h = v @ u
-    top = h.max()
-    height = float(np.ptp(h))
-    out = []
-    g = tools["gripper"]
-    depth = min(0.3 * height, 5.0)
-    band = v[h >= top - depth - 1e-9]
-    r = rotation_between(u, (0.0, 0.0, 1.0))
-    across = band @ r.T
-    width = float(min(np.ptp(across[:, 0]), np.ptp(across[:, 1])))
-    if g["min_width_mm"] <= width <= g["max_width_mm"]:
-        out.append(("gripper", width, depth))
-    tris = v[part.faces]
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    area = 0.5 * np.linalg.norm(n, axis=1)
-    facing = (n @ u) / np.maximum(2 * area, 1e-30) > 0.999
-    at_top = np.all(np.abs(tris @ u - top) < 1e-6, axis=1)
-    flat = float(area[facing & at_top].sum())
-    if flat >= tools["vacuum"]["min_flat_area_mm2"]:
-        out.append(("vacuum", flat, 0.0))
-    return out
 
 
 def plan_grasp(part, up, modeler, robot, tcp: dict[str, float], pick, place, tools: dict,

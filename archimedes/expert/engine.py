@@ -64,7 +64,11 @@ class BaseEngine(KnowledgeEngine):
         return [r for r in super().get_rules() if r._wrapped.__name__ not in self.disabled]
 
     def run(self, steps=float("inf")):
-        """experta's run loop, recording each activation (rule and matched facts)."""
+        """experta's run loop, recording each activation (rule and matched facts).
+
+        Written here rather than hooked: experta's own loop formats every activation's
+        facts into a log string even with logging off (a cost on every firing), and
+        gives no place to name the rule file whose rule raised."""
         self.running = True
         while steps > 0 and self.running:
             added, removed = self.get_activations()

@@ -3,16 +3,16 @@ inversions and fixtures, weighted by ``knowledge_base/planner.yaml``."""
 
 from __future__ import annotations
 
-import numpy as np
+from ..model.grasping import candidates
+from .plan import UPS
 
 
-def tool_for(asm, part: str, params: dict) -> str:
-    """The end effector for a part: the two-finger gripper when the part's width across
-    the table fits its jaws, else the vacuum gripper."""
-    g = params["tools"]["gripper"]
-    v = asm.parts[part].design_vertices
-    width = float(min(np.ptp(v[:, 0]), np.ptp(v[:, 1])))
-    return "gripper" if g["min_width_mm"] <= width <= g["max_width_mm"] else "vacuum"
+def tool_for(asm, part: str, params: dict, up=(0.0, 0.0, 1.0)) -> str:
+    """The end effector for a part standing with ``up`` up: the first whose grasp its
+    top allows (:func:`~archimedes.model.grasping.candidates`, as the compiler's grasp
+    planner asks), else the vacuum gripper."""
+    allowed = candidates(asm.parts[part], up, params["tools"])
+    return allowed[0][0] if allowed else "vacuum"
 
 
 def operator_seconds(op: dict, params: dict) -> float:
@@ -38,9 +38,10 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
     """The cost breakdown of a plan's operators (seconds, and weighted counts)."""
     w = params["planner"]
     d = params["durations"]
+    up = UPS.get(orientation, UPS["+z"])
     tools = []
     for op in ops:
-        tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params))
+        tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params, up))
     changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
     inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
     makespan = sum(operator_seconds(op, params) for op in ops) + changes * d["tool_change"] + inv * d["invert"]

@@ -8,7 +8,7 @@ fixtures (with their geometry, when the planner made them) and the cost.
 
 ``Plan.to_data()`` is the plain data of ``archimedes/planner/plan.schema.json``
 (``archimedes.plan/2``) and ``Plan.from_data()`` reads it back, checked against the
-schema; ``Plan.read`` and ``Plan.write`` do the same with files (YAML or JSON, the
+schema; ``Plan.from_file`` and ``Plan.to_file`` do the same with files (YAML or JSON, the
 fixtures' STL files beside them). This module imports nothing of the planner's search,
 so the compiler and the simulator can take a plan without it.
 """
@@ -252,7 +252,7 @@ class Plan:
 
     # --- files ------------------------------------------------------------------------
     @classmethod
-    def read(cls, path) -> "Plan":
+    def from_file(cls, path) -> "Plan":
         """A plan file (.yaml or .json) and its fixtures' STL files beside it."""
         from ..yamlio import read_yaml
 
@@ -271,10 +271,10 @@ class Plan:
         plan = cls.from_data(data, str(path))
         return plan.with_meshes(_fixture_meshes(plan, path.parent))
 
-    def write(self, path) -> "Plan":
+    def to_file(self, path) -> "Plan":
         """Write the plan at ``path`` (.yaml or .json) and each fixture's STL beside it,
-        which the written plan names; returns the plan as written, its fixtures' solids
-        read back from the STL files (single precision), as :meth:`read` gives them."""
+        which the written plan names; returns the plan as written (the fixtures' solids
+        are their STL bytes, so it is the plan :meth:`from_file` reads back)."""
         from ..fileio import atomic_write, dump_data
 
         path = Path(path)

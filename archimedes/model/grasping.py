@@ -1,0 +1,38 @@
+"""What each end effector can hold of a part presented with a given side up: the part's
+own geometry (design frame) against ``knowledge_base/tools.yaml``. The planner's cost
+model and the compiler's grasp planner both ask this, so that they choose alike."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..transforms import rotation_between
+
+
+def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
+    """``(tool, width or area, grip depth)`` for the grasps the part's top allows, with
+    ``up`` (design frame) up: the gripper's jaws across a band of the top, the vacuum
+    cup on the flat top face; the gripper first."""
+    u = np.asarray(up, float)
+    v = part.design_vertices
+    h = v @ u
+    top = h.max()
+    height = float(np.ptp(h))
+    out = []
+    g = tools["gripper"]
+    depth = min(0.3 * height, 5.0)
+    band = v[h >= top - depth - 1e-9]
+    r = rotation_between(u, (0.0, 0.0, 1.0))
+    across = band @ r.T
+    width = float(min(np.ptp(across[:, 0]), np.ptp(across[:, 1])))
+    if g["min_width_mm"] <= width <= g["max_width_mm"]:
+        out.append(("gripper", width, depth))
+    tris = v[part.faces]
+    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+    area = 0.5 * np.linalg.norm(n, axis=1)
+    facing = (n @ u) / np.maximum(2 * area, 1e-30) > 0.999
+    at_top = np.all(np.abs(tris @ u - top) < 1e-6, axis=1)
+    flat = float(area[facing & at_top].sum())
+    if flat >= tools["vacuum"]["min_flat_area_mm2"]:
+        out.append(("vacuum", flat, 0.0))
+    return out
