@@ -63,8 +63,36 @@ def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
     return sorted([list(e) for e in red.edges])
 
 
-def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, subassembly: str = "main") -> Plan:
-    """The plan of a search outcome (one assembly in one orientation)."""
+FITTED = ("insert", "multi-insert", "onsert", "multi-onsert")
+
+
+def fit_of(asm, contacts: nx.Graph, moving, base, direction) -> tuple[float | None, float | None]:
+    """``(engagement_mm, clearance_mm)`` of parts ``moving`` fitted along ``direction``
+    (the approach) onto ``base``: how far each must travel back out, along the reverse,
+    before it is clear of the parts it fits (its lowest point past their highest, along
+    that way out; at most its own length), the largest of them; and the smallest radial
+    gap of their cylindrical fits. ``(None, None)`` when no moving part has a fit."""
+    out = -np.asarray(direction, float)
+    engagement, clearance = None, None
+    for p in moving:
+        fits = [(q, c) for q in base if contacts.has_edge(p, q)
+                for c in contacts.edges[p, q]["contacts"] if c.kind == "cylindrical"]
+        if not fits:
+            continue
+        along = asm.parts[p].design_vertices @ out
+        top = max(float((asm.parts[q].design_vertices @ out).max()) for q, _ in fits)
+        depth = min(max(top - float(along.min()), 0.0), float(np.ptp(along)))
+        engagement = depth if engagement is None else max(engagement, depth)
+        gap = min(float(c.clearance or 0.0) for _, c in fits)
+        clearance = gap if clearance is None else min(clearance, gap)
+    r = (lambda x: None if x is None else round(x, 4) + 0.0)
+    return r(engagement), r(clearance)
+
+
+def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, contacts: nx.Graph,
+               subassembly: str = "main") -> Plan:
+    """The plan of a search outcome (one assembly in one orientation); ``contacts`` is
+    the relations' contact graph (for each fit's engagement and clearance)."""
     ev = outcome.evaluation
     orient = orientation_data(outcome.orientation)
     steps = []
@@ -78,6 +106,8 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, subassembly:
         if op["kind"] == "weld":
             weld = {"name": op["weld"], "surfaces": [list(p) for p in op["surfaces"]]}
         words, facts = _explanations(ev, op["first_step"], op["last_step"])
+        engagement, clearance = (fit_of(asm, contacts, op["parts"], op["base"], op["direction"])
+                                 if op["kind"] in FITTED and op.get("direction") else (None, None))
         steps.append({
             "index": i,
             "operator": op["kind"],
@@ -88,6 +118,8 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, subassembly:
             "fixture": fixture,
             "weld": weld,
             "subassembly": subassembly,
+            "engagement_mm": engagement,
+            "clearance_mm": clearance,
             "explanation": words,
             "facts": facts,
             "_items": items,

@@ -93,7 +93,9 @@ class Weld:
 class Step:
     """One operator of the plan. ``moving`` parts come along ``direction`` (design
     frame) onto ``base``; a weld has no moving parts and welds ``base``. ``tool`` is the
-    end effector the cost model chose, ``duration_s`` its estimate."""
+    end effector the cost model chose, ``duration_s`` its estimate. A fitted step
+    (insert, onsert) has its ``engagement_mm``, how far its parts travel back out before
+    they are clear of their fits, and ``clearance_mm``, the smallest radial gap of those."""
 
     index: int
     operator: str
@@ -106,6 +108,8 @@ class Step:
     subassembly: str
     tool: str
     duration_s: float
+    engagement_mm: float | None = None
+    clearance_mm: float | None = None
     explanation: tuple[str, ...] = ()
     facts: tuple[str, ...] = ()
 
@@ -120,6 +124,7 @@ class Step:
                 "orientation": self.orientation.to_data(), "fixture": self.fixture,
                 "weld": self.weld.to_data() if self.weld else None, "subassembly": self.subassembly,
                 "tool": self.tool, "duration_s": self.duration_s,
+                "engagement_mm": self.engagement_mm, "clearance_mm": self.clearance_mm,
                 "explanation": list(self.explanation), "facts": list(self.facts)}
 
     @classmethod
@@ -127,7 +132,7 @@ class Step:
         return cls(d["index"], d["operator"], tuple(d["moving"]), tuple(d["base"]),
                    _vec(d["direction"]) if d["direction"] else None, Orientation.from_data(d["orientation"]),
                    d["fixture"], Weld.from_data(d["weld"]), d["subassembly"], d["tool"], float(d["duration_s"]),
-                   tuple(d["explanation"]), tuple(d.get("facts", ())))
+                   d["engagement_mm"], d["clearance_mm"], tuple(d["explanation"]), tuple(d.get("facts", ())))
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
 from ..relations import analyze, direction_name
 from ..timing import StageClock, stage_of
-from .build import build_plan, orientation_data
+from .build import build_plan, fit_of, orientation_data
 from .cost import estimate_ops, operator_seconds, plan_cost, step_operator
 from .plan import Plan
 from .search import Controller, PlanningError
@@ -52,7 +52,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
         locked = any(g.kind == "subassembly" for g in rel.groups)
         outcome = ctl.ladder() if not split and not locked else None
         if outcome is not None and outcome.sequence is not None:
-            return build_plan(asm, outcome, params, item_order(asm, rel))
+            return build_plan(asm, outcome, params, item_order(asm, rel), rel.contacts)
         if outcome is not None:
             reason = _reason(outcome)
         elif locked:
@@ -152,6 +152,7 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
         "index": len(steps), "operator": "join", "moving": list(move), "base": list(stay),
         "direction": approach, "orientation": join_orientation, "fixture": None, "weld": None,
         "subassembly": asm.name,
+        **dict(zip(("engagement_mm", "clearance_mm"), fit_of(asm, rel.contacts, move, stay, approach))),
         "explanation": [f"subassembly split: {reason}",
                         f"{{{', '.join(move)}}} comes off {{{', '.join(stay)}}} along {up}, so it "
                         f"joins along the reverse, with the base subassembly turned {up} up"],
