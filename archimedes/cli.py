@@ -316,8 +316,9 @@ def cmd_simulate(args) -> int:
     else:
         # a plan: compiled here for the program it needs (a program file beside it is run as it is)
         program = compile_plan(plan, asm, args.workcell, [args.program], params=params)
-        ext = {"sim": "sim", "vplus": "v2"}[args.program]
-        program_file = plan_file.parent / f"{asm.name}.{ext}"
+        from .compiler.skeleton import registry
+
+        program_file = plan_file.parent / registry()[args.program].file_name(asm.name)
         if program_file.is_file():
             program = replace(program, texts={**program.texts, args.program: program_file.read_text(encoding="utf-8")})
     out = Path(args.out) if args.out else plan_file.parent / ("sim" if args.program == "sim" else f"sim-{args.program}")

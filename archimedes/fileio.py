@@ -1,12 +1,21 @@
-"""Atomic output: a file is either absent or complete, never half-written."""
+"""Atomic output: a file is either absent or complete, never half-written; and file names
+made from the model's names, which never leave the folder they are written in."""
 
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
 from .errors import InputError
+
+
+def file_stem(name: str) -> str:
+    """``name`` as a file name of its own: every character but ASCII letters, digits,
+    ``.``, ``-`` and ``_`` an underscore, and no leading dot (so no ``..``, no path)."""
+    stem = re.sub(r"[^A-Za-z0-9._-]", "_", name)
+    return "_" + stem if stem.startswith(".") or not stem else stem
 
 
 def atomic_write(path: str | Path, data: bytes | str) -> Path:

@@ -93,7 +93,7 @@ class Program:
             raise InputError(f"cannot read the program's layout: {exc}", str(folder / "layout.json")) from None
         texts = {}
         for name, target in registry().items():
-            path = folder / f"{plan.assembly}.{target.extension}"
+            path = folder / target.file_name(plan.assembly)
             if not target.writes_files and path.is_file():
                 texts[name] = path.read_text(encoding="utf-8")
         return cls.from_data({"schema": PROGRAM_SCHEMA, "texts": texts, "layout": layout}, assembly, workcell,

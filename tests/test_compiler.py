@@ -378,3 +378,63 @@ def test_identical_parts_share_one_vision_fit(tmp_path):
     fits = {c.args["fit"] for c in prog.commands if c.op == "VISION_FIT"}
     located = [(c.args["part"], c.args["fit"]) for c in prog.commands if c.op == "LOCATE"]
     assert fits == {"fit_disk_1"} and sorted(located) == [(f"disk_{k}", "fit_disk_1") for k in range(1, 5)]
+
+
+# --- any name works --------------------------------------------------------------------
+
+ODD_NAMES = """
+assembly: "00007"
+units: mm
+parts:
+  - {name: "00007", category: plate,
+     shape: {box: [30, 30, 4], holes: [{diameter: 6.04, at: [-6, 0]}, {diameter: 6.04, at: [6, 0]}]}}
+  - {name: "M8 bolt", category: pin, shape: {stepped_cylinder: [[6, 8]]}, pose: {translate: [-6, 0, 0]}}
+  - {name: "plaque-été", category: pin, shape: {stepped_cylinder: [[6, 8]]}, pose: {translate: [6, 0, 0]}}
+"""
+
+
+def test_names_become_identifiers_one_to_one():
+    from archimedes.compiler.names import Names, spell
+
+    assert [spell(n) for n in ("00007", "2nd plate", "plaque-été", "M8 bolt", "pin_1")] == \
+        ["n00007", "n2nd_plate", "plaque_ete", "M8_bolt", "pin_1"]
+    names = Names(15)
+    idents = [names(n) for n in ("a-b", "a_b", "a b", "a_very_long_part_name_1", "a_very_long_part_name_2")]
+    assert len(set(idents)) == 5 and all(len(i) <= 15 for i in idents)
+    assert names("a-b") == idents[0] and names.name_of[idents[1]] == "a_b"
+    assert {r["name"] for r in names.respelt()} == {"a-b", "a_b", "a b", "a_very_long_part_name_1",
+                                                   "a_very_long_part_name_2"}
+
+
+def test_an_assembly_of_odd_names_compiles_and_assembles(write, run_cli, tmp_path):
+    path = write("odd/assembly.yaml", ODD_NAMES)
+    out = tmp_path / "out"
+    code, text, err = run_cli("run", path, "--out", out)
+    assert code == 0, err
+    assert "OK 00007 (sim)" in text
+    vplus, rapid = (out / "00007.v2").read_text(), (out / "00007.mod").read_text()
+    assert vplus.startswith(".PROGRAM n00007()") and check_vplus(vplus)[0] == []
+    assert rapid.startswith("MODULE n00007") and check_rapid(rapid)[0] == []
+    assert '; M8_bolt is the model\'s "M8 bolt"' in vplus and '; plaque_ete is the model\'s "plaque-\\xe9t\\xe9"' in vplus
+    assert vplus.isascii() and rapid.isascii()           # what the controllers read
+    from archimedes.sim.program import parse_program
+
+    sim = parse_program((out / "00007.sim").read_text(), "00007.sim")
+    assert sim.name == "n00007" and {"pick_M8_bolt", "place_plaque_ete"} <= set(sim.locations)
+
+
+def test_a_name_with_a_control_character_is_refused(write, run_cli):
+    path = write("bad/assembly.yaml", ODD_NAMES.replace('"M8 bolt"', '"M8\\nSIGNAL 97"'))
+    code, _, err = run_cli("check", path)
+    assert code == 2 and "unprintable character U+000A" in err and len(err.strip().splitlines()) == 1
+
+
+def test_no_name_writes_outside_the_output_folder(write, run_cli, tmp_path):
+    path = write("esc/deep/assembly.yaml", ODD_NAMES.replace('assembly: "00007"', 'assembly: "../../../ESCAPED"'))
+    out = tmp_path / "esc" / "deep" / "out"
+    before = set(tmp_path.rglob("*"))
+    code, _, err = run_cli("run", path, "--out", out, "--no-simulate")
+    assert code == 0, err
+    new = {p for p in set(tmp_path.rglob("*")) - before if p.is_file()}
+    assert new and all(out in p.parents for p in new), sorted(map(str, new))
+    assert (out / "_.._.._.._ESCAPED.v2").is_file()

@@ -20,6 +20,7 @@ from ..model.categories import known_categories
 from ..planner.plan import Plan
 from ..transforms import apply
 from .grasp import plan_grasp
+from .names import Names, spell
 from .skeleton import registry
 from .vision import features_of, precompute
 from .workcell import Workcell
@@ -27,22 +28,6 @@ from .workspace import TrayFull, layout_svg, plan_layout
 
 CLEAR = 30.0          # mm above a pick or place for approach and depart
 SEARCH_FROM = 3.0     # mm above a seat where a guarded move starts searching at low speed
-
-
-def _short(name: str, limit: int) -> str:
-    """``name`` cut to ``limit`` characters, kept unique by a checksum (stable across runs)."""
-    import zlib
-
-    return name if len(name) <= limit else name[: limit - 3] + format(zlib.crc32(name.encode()) % 997, "03d")
-
-
-def _name(target, name: str) -> str:
-    """``name`` as the target may spell it (at most its ``name_limit`` characters)."""
-    return _short(name, target.name_limit)
-
-
-def _loc_name(target, kind: str, part: str) -> str:
-    return _name(target, target.location_name.format(kind=kind, part=part).replace("-", "_"))
 
 
 class Compilation:
@@ -87,6 +72,7 @@ class Compilation:
         # where the assembly stands: its lowest point (in each orientation) on the station
         self._frames, self._boxes = {}, {}
         self.grasps, self.fits, self.locations, self.location_tools = {}, {}, {}, {}
+        self.names: dict[str, Names] = {}          # target -> the identifiers of its program
         tools = self.params["tools"]
         # the tool the plan's cost model chose for each part is the grasp planner's first choice
         prefer = {p: s.tool for s in plan.steps if s.operator not in ("weld", "join") for p in s.moving}
@@ -147,8 +133,10 @@ class Compilation:
         plan = self.plan
         locs: dict[str, tuple] = {}
 
+        ident = self.names[target.name] = Names(target.name_limit, target.location_name)
+
         def loc(kind, part, xyz, yaw=0.0, tool=None):
-            name = _loc_name(target, kind, part)
+            name = ident.location(kind, part)
             locs[name] = tuple(round(float(c), 3) + 0.0 for c in (*xyz[:3], yaw))
             tool_of[name] = tool
             return name
@@ -157,7 +145,7 @@ class Compilation:
 
         w = self.cell.data
         tools = self.cell.tools
-        out = [{"action": "header", "program": _name(target, self.asm.name),
+        out = [{"action": "header", "program": ident(self.asm.name),
                 "assembly": self.asm.name, "plan_version": plan.schema, "source": Path(plan.source).name,
                 "steps": len(plan.steps), "speed": 50, "fixtures": ", ".join(f.name for f in plan.fixtures) or "none",
                 "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools]}]
@@ -165,7 +153,8 @@ class Compilation:
         rack = np.array(w["tool_changer"]["rack"], float)
         names = list(tools)
         for s in plan.steps:
-            body.append({"action": "step", "index": s.index + 1, "operator": s.operator, "items": " ".join(s.items)})
+            body.append({"action": "step", "index": s.index + 1, "operator": s.operator, "items": " ".join(s.items),
+                         "items_id": " ".join(ident(p) for p in s.items)})
             up = s.orientation.up
             if up != orientation:
                 body.append({"action": "invert", "index": s.index + 1, "up": " ".join(f"{x:g}" for x in up),
@@ -186,19 +175,19 @@ class Compilation:
                 spots = [{"spot": loc("ws", f"{s.weld.name}_{i + 1}", apply(frame, np.array([pt]))[0],
                                       tool="welder"),
                           "n": i + 1} for i, pt in enumerate(s.weld.surfaces)]
-                body.append({"action": "weld", "index": s.index + 1, "weld": s.weld.name,
+                body.append({"action": "weld", "index": s.index + 1, "weld": s.weld.name, "weld_id": ident(s.weld.name),
                              "parts": " + ".join(s.base), "spots": spots, "clear": CLEAR,
                              "fire_io": tools["welder"].get("io_fire", 5), "dwell": 0.4,
                              "tool": "t_welder"})
                 continue
             if s.operator == "join":
-                body.append(self._join(target, s, loc))
+                body.append(self._join(target, s, loc, ident))
                 continue
-            body += self._part_moves(target, s.operator, s.index, list(s.moving), s.base, loc, tool)
+            body += self._part_moves(target, s.operator, s.index, list(s.moving), s.base, loc, ident)
         out.append({"action": "locations", "locations": [
             {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
              **target.location(x, y, z, yaw)} for n, (x, y, z, yaw) in locs.items()]})
-        fits = [{"part": parts[0], "parts": _several(parts), "fit": _name(target, f"fit_{parts[0]}"),
+        fits = [{"part": parts[0], "parts": _several(parts), "fit": ident(f"fit_{spell(parts[0])}"),
                  "n": 2 * len(f.nominal),
                  "cells": [{"r": r, "k": k, "v": f"{f.matrix[r, k]:.9g}"}
                            for r in range(4) for k in range(f.matrix.shape[1])],
@@ -208,6 +197,7 @@ class Compilation:
         out.append({"action": "begin", "fits": fits})
         out += body
         out.append({"action": "end", "program": out[0]["program"], "fits": fits})
+        out[0]["respelt"] = ident.respelt()         # the header's table: identifier -> name
         self.locations[target.name] = locs
         self.location_tools[target.name] = tool_of
         return out
@@ -225,7 +215,7 @@ class Compilation:
         self.fit_groups = list(shared.values())
         self.fit_owner = {p: parts[0] for parts, _ in self.fit_groups for p in parts}
 
-    def _join(self, target, s, loc) -> dict:
+    def _join(self, target, s, loc, ident) -> dict:
         """Bring the built subassembly from its station onto the base, along the join."""
         moving = s.moving
         lead = max(moving, key=lambda p: float(self.asm.parts[p].design_vertices[:, 2].max()))
@@ -234,7 +224,7 @@ class Compilation:
         place = self._top(lead, self.frame(s.orientation.up)) - [0, 0, g.grip_depth]
         t = self.cell.tools[g.tool]
         return {"action": "join", "index": s.index + 1, "moving": ", ".join(moving),
-                "base": ", ".join(s.base), "part": lead,
+                "base": ", ".join(s.base), "part": lead, "part_id": ident(lead),
                 "pick": loc("pick", "sub_" + lead, pick, tool=g.tool),
                 "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR, "search_from": SEARCH_FROM,
                 "grip_io": t.get("io_close", t.get("io_on", 1)), "release_io": t.get("io_open", t.get("io_off", 2)),
@@ -260,7 +250,7 @@ class Compilation:
             self._boxes[key] = (np.array([v.min(axis=0) for v in boxes]), np.array([v.max(axis=0) for v in boxes]))
         return self._boxes[key]
 
-    def _part_moves(self, target, operator, index, parts, base, loc, tool) -> list[dict]:
+    def _part_moves(self, target, operator, index, parts, base, loc, ident) -> list[dict]:
         out = []
         items = []
         for p in parts:
@@ -270,16 +260,16 @@ class Compilation:
             # a feeder's parts share its pick, unless vision corrects the pick in place
             source = p if p in self.fits else self.layout.slots[p].feeder or p
             if p in self.fits:
-                out.append({"action": "vision", "index": index + 1, "part": p,
-                            "fit": _name(target, f"fit_{self.fit_owner[p]}"),
+                out.append({"action": "vision", "index": index + 1, "part": p, "part_id": ident(p),
+                            "fit": ident(f"fit_{spell(self.fit_owner[p])}"),
                             "pick": loc("pick", source, pick, tool=g.tool)})
-            items.append({"part": p, "pick": loc("pick", source, pick, tool=g.tool),
+            items.append({"part": p, "part_id": ident(p), "pick": loc("pick", source, pick, tool=g.tool),
                           "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})
         t = self.cell.tools[self.grasps[parts[0]].tool]
         grip = t.get("io_close", t.get("io_on", 1))
         release = t.get("io_open", t.get("io_off", 2))
         kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
-        step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0],
+        step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0], "part_id": ident(parts[0]),
                 "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
                 "clear": items[0]["clear"], "search_from": SEARCH_FROM, "grip_io": grip, "release_io": release,
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
@@ -316,7 +306,7 @@ def compile_plan(plan: Plan, asm, modeler, cell: Workcell, params: dict, target_
                                          out_dir / name)
             continue
         lines = list(target.generate(comp.actions(target)))
-        path = out_dir / f"{comp.asm.name}.{target.extension}"
+        path = out_dir / target.file_name(comp.asm.name)
         atomic_write(path, "\n".join(lines) + "\n")
         written[name] = [str(path)]
     layout = out_dir / "layout.json"

@@ -20,6 +20,7 @@ import re
 from pathlib import Path
 
 from ..errors import InputError
+from ..fileio import file_stem
 from ..yamlio import Where, check_keys, read_yaml
 
 SECTION = re.compile(r"{{#(\w+)}}(.*?){{/\1}}", re.S)
@@ -54,7 +55,7 @@ class Target:
         self.folder = Path(folder)
         data = read_yaml(self.folder / "target.yaml")
         where = Where(self.folder / "target.yaml")
-        check_keys(data, {"name", "description", "extension", "location_name", "comment", "name_limit"},
+        check_keys(data, {"name", "description", "extension", "location_name", "comment", "name_limit", "charset"},
                    where.at(data), {"name", "extension"})
         self.name = str(data["name"])
         self.extension = str(data["extension"])
@@ -64,6 +65,9 @@ class Target:
         self.name_limit = data.get("name_limit", 32)
         if not isinstance(self.name_limit, int) or isinstance(self.name_limit, bool) or self.name_limit < 8:
             raise where.at(data, "name_limit").error("name_limit must be a whole number of characters, 8 or more")
+        self.charset = str(data.get("charset", "utf-8"))
+        if self.charset not in ("utf-8", "ascii"):
+            raise where.at(data, "charset").error("charset must be utf-8 or ascii")
         self._hook = None
 
     # --- the hook ---------------------------------------------------------------------
@@ -93,6 +97,10 @@ class Target:
             raise InputError(f"target '{self.name}' has no syntax check (hook.py: check)", str(self.folder))
         return fn(text)
 
+    def file_name(self, assembly: str) -> str:
+        """The program's file name for the assembly ``assembly``."""
+        return f"{file_stem(assembly)}.{self.extension}"
+
     def skeleton(self, action: str) -> str:
         path = self.folder / f"{action}.tmpl"
         if not path.is_file():
@@ -105,6 +113,8 @@ class Target:
             if action["action"] in OPTIONAL and not (self.folder / f"{action['action']}.tmpl").is_file():
                 continue
             text = render(self.skeleton(action["action"]), action, f"{self.folder.name}/{action['action']}.tmpl")
+            if self.charset == "ascii":      # a controller that reads ASCII: names in comments escaped
+                text = text.encode("ascii", "backslashreplace").decode("ascii")
             for line in text.splitlines():
                 yield line.rstrip()
 

@@ -125,9 +125,11 @@ class StateFacts:
         # support, sideways hold, and the free column
         on_table = low <= table + tol.contact
         rests_on = self._supports(p, state, up)
-        if not rests_on and not on_table and not rel.removable(p, state, tuple(float(-x) for x in up)):
-            # held from below by something it does not touch face to face (a shoulder)
-            rests_on = ("held",)
+        down = tuple(float(-x) for x in up)
+        if not rests_on and not on_table and not rel.removable(p, state, down):
+            # held from below by parts it does not touch face to face (a shoulder, or a
+            # seat across a small gap): those parts, by name
+            rests_on = tuple(sorted(rel.oracle.blockers(p, down, within=state - {p})))
         if on_table:
             rests_on = rests_on + ("table",)
         held = bool(self._held(p, state, up))

@@ -111,7 +111,7 @@ def _from_spec(data, path: Path) -> Assembly:
         raise where.at(data, "units").error(
             f"unknown units {units!r} (use one of: {', '.join(sorted(UNITS_TO_MM))})")
     scale = UNITS_TO_MM[units]
-    name = str(data.get("assembly") or path.parent.name)
+    name = _checked_name(data.get("assembly") or path.resolve().parent.name, where.at(data), "assembly")
     warnings: list[str] = []
     parts: dict[str, Part] = {}
 
@@ -134,6 +134,7 @@ def _from_spec(data, path: Path) -> Assembly:
         pname = spec.get("name")
         if not isinstance(pname, str) or not pname.strip():
             raise w.error("a part needs a 'name'")
+        _checked_name(pname, w, "part")
         w = where.at(spec, context=f"part '{pname}'")
         if pname in overrides and overrides[pname] is spec:
             if pname not in parts:
@@ -154,6 +155,24 @@ def _from_spec(data, path: Path) -> Assembly:
     return Assembly(name=name, parts=parts, subassemblies=subs, welds=welds, source=str(path),
                     input_units=units, description=str(data.get("description") or ""),
                     warnings=warnings)
+
+
+NAME_LIMIT = 100     # characters in a name of an assembly, part, weld or subassembly
+
+
+def _checked_name(value, where: Where, what: str) -> str:
+    """A name as robot programs and file names will carry it: text of 1 to 100
+    printable characters (any script; no control, format or line-break characters).
+    Programs spell it as an identifier of their own (``archimedes.compiler.names``)."""
+    if not isinstance(value, (str, int)) or isinstance(value, bool):
+        raise where.error(f"a {what} name must be text, got {value!r}")
+    name = str(value)
+    if not name.strip() or len(name) > NAME_LIMIT:
+        raise where.error(f"a {what} name must have 1 to {NAME_LIMIT} characters, got {len(name)}")
+    bad = next((ch for ch in name if not ch.isprintable()), None)
+    if bad is not None:
+        raise where.error(f"{what} name {name!r} has the unprintable character U+{ord(bad):04X}")
+    return name
 
 
 def _list(data, key, where):
@@ -267,14 +286,16 @@ def _names(value, where: Where, parts, what: str) -> tuple[str, ...]:
 def _subassembly(spec, where: Where, parts) -> Subassembly:
     w = where.at(spec)
     check_keys(spec, SUB_KEYS, w, {"name", "parts"})
-    w = where.at(spec, "parts", context=f"subassembly '{spec['name']}'")
-    return Subassembly(str(spec["name"]), _names(spec["parts"], w, parts, "parts"))
+    name = _checked_name(spec["name"], w, "subassembly")
+    w = where.at(spec, "parts", context=f"subassembly '{name}'")
+    return Subassembly(name, _names(spec["parts"], w, parts, "parts"))
 
 
 def _weld(spec, where: Where, parts, scale: float) -> Weld:
     w = where.at(spec)
     check_keys(spec, WELD_KEYS, w, {"name", "parts", "points"})
-    w = where.at(spec, context=f"weld '{spec['name']}'")
+    name = _checked_name(spec["name"], w, "weld")
+    w = where.at(spec, context=f"weld '{name}'")
     names = _names(spec["parts"], w.at(spec, "parts"), parts, "parts")
     if len(names) != 2:
         raise w.at(spec, "parts").error("a weld joins exactly two parts")
@@ -287,7 +308,7 @@ def _weld(spec, where: Where, parts, scale: float) -> Weld:
     if np.linalg.norm(approach) < 1e-9:
         raise w.at(spec, "approach").error("approach must not be zero")
     approach /= np.linalg.norm(approach)
-    return Weld(str(spec["name"]), names, points, tuple(float(a) for a in approach))
+    return Weld(name, names, points, tuple(float(a) for a in approach))
 
 
 # --- scene files ----------------------------------------------------------------------

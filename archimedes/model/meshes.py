@@ -126,7 +126,7 @@ def load_scene(path: Path, units: str | None, warnings: list[str]) -> list[tuple
         mesh = geom.copy()
         mesh.apply_transform(transform)
         mesh.apply_scale(scale)
-        name = str(node).strip().replace(" ", "_") or "body"
+        name = "".join(ch if ch.isprintable() and ch != " " else "_" for ch in str(node).strip())[:100] or "body"
         seen[name] = seen.get(name, 0) + 1
         if seen[name] > 1:
             name = f"{name}_{seen[name]}"

@@ -280,14 +280,14 @@ class Plan:
         """Write the plan at ``path`` (.yaml or .json) and each fixture's STL beside it,
         which the written plan names; returns the plan as written (the fixtures' solids
         are their STL bytes, so it is the plan :meth:`from_file` reads back)."""
-        from ..fileio import atomic_write, dump_data
+        from ..fileio import atomic_write, dump_data, file_stem
 
         path = Path(path)
         fixtures = []
         for f in self.fixtures:
             if f.stl_data is not None:
-                atomic_write(path.parent / f"{f.name}.stl", f.stl_data)
-                f = replace(f, stl=f"{f.name}.stl")
+                atomic_write(path.parent / f"{file_stem(f.name)}.stl", f.stl_data)
+                f = replace(f, stl=f"{file_stem(f.name)}.stl")
             fixtures.append(f)
         plan = replace(self, fixtures=tuple(fixtures))
         data = plan.to_data()

@@ -283,6 +283,11 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
     locs = dict(prog.locations)
     fits = {}
     cell = runner.cell
+    names = runner.comp.names.get("sim")            # the program's identifiers -> the model's names
+
+    def named(ident: str) -> str:
+        return names.name_of.get(ident, ident) if names else ident
+
     for cmd in prog.commands:
         a = cmd.args
         op = cmd.op
@@ -305,19 +310,19 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
             runner.unlock_tool()
             runner.move_to(_above(cell.tcp_pose, 60.0))
         elif op == "LOCATE":
-            q = runner.features(a["part"])
+            q = runner.features(named(a["part"]))
             locs[a["loc"]] = correct(locs[a["loc"]], fits[a["fit"]], q)
-            runner.log("vision_fit", part=a["part"], corrected=[round(v, 3) for v in locs[a["loc"]]])
+            runner.log("vision_fit", part=named(a["part"]), corrected=[round(v, 3) for v in locs[a["loc"]]])
         elif op == "PICK":
             runner.move_to(_above(at, a["clear"]), straight=False)
             runner.move_to(at)
-            runner.grip(a["part"])
+            runner.grip(named(a["part"]))
             runner.move_to(_above(at, a["clear"]))
         elif op in ("PLACE", "GUARDED"):
             runner.move_to(_above(at, a["clear"]), straight=False)
             if op == "GUARDED":
                 runner.move_to(_above(at, a["search"]))
-                runner.guarded(at, a["force"], a["part"])
+                runner.guarded(at, a["force"], named(a["part"]))
             else:
                 runner.move_to(at)
             runner.release()
@@ -326,7 +331,7 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
             runner.move_to(_above(at, 30.0), straight=False)
             runner.move_to(at)
             r = runner.weld()
-            if r["weld"] != a["weld"]:
+            if r["weld"] != named(a["weld"]):
                 runner.fail(f"the laser at {a['loc']} fires on weld {r['weld']}, not {a['weld']}")
             runner.move_to(_above(at, 30.0))
         elif op == "INVERT":

@@ -330,9 +330,11 @@ class Interpreter:
             r.log("type", text=rest.strip('"'))
         elif word == "VLOCATE":
             m = re.match(r'^\(\d+, \d+\) "([^"]+)"$', rest)
-            if not m or m.group(1) not in r.comp.fits:
+            names = r.comp.names.get("vplus")       # the program's identifiers -> the model's names
+            part = names.name_of.get(m.group(1), m.group(1)) if m and names else (m.group(1) if m else None)
+            if part not in r.comp.fits:
                 raise VplusError(f"VLOCATE of an unknown object: {rest}", where)
-            self.snapshot = m.group(1)
+            self.snapshot = part
         elif word == "CALL":
             self._call(rest, env, where)
         else:

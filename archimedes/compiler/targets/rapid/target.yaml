@@ -4,3 +4,4 @@ extension: mod
 comment: "!"
 location_name: "{kind}_{part}"
 name_limit: 32
+charset: ascii              # the controller reads ASCII: other characters (in names) are escaped

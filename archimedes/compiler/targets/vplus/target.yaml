@@ -4,3 +4,4 @@ extension: v2
 comment: ";"
 location_name: "{kind}.{part}"
 name_limit: 15            # V+ names: a letter, then at most 14 letters, digits, '.' or '_'
+charset: ascii              # the controller reads ASCII: other characters (in names) are escaped
