@@ -257,3 +257,15 @@ def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp
     assert pieces.method == "vhacd" and len(pieces.hulls) >= 4
     centre = np.zeros((1, 3))               # the middle of the hole is in no piece
     assert all(Delaunay(h).find_simplex(centre)[0] < 0 for h in pieces.hulls)
+
+
+def test_a_flat_piece_is_dropped_not_handed_to_qhull():
+    """A decomposition's flat sliver (a real CAD tray once crashed Qhull with QH6154)."""
+    from scipy.spatial import ConvexHull
+
+    from archimedes.sim.shapes import Pieces
+
+    flat = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [0.5, 0.5, 0]], float)
+    cube = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    pieces = Pieces((flat, cube, flat[:3]), "vhacd")
+    assert len(pieces.hulls) == 1 and ConvexHull(pieces.hulls[0]).volume == pytest.approx(1.0)

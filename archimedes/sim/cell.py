@@ -280,6 +280,8 @@ class Cell:
         from scipy.spatial import ConvexHull
 
         p = self.p
+        if not pieces.hulls:
+            raise SimError("a body has no convex piece with volume (the mesh is flat or degenerate)")
         shapes = [self._call(p.createCollisionShape, p.GEOM_MESH, vertices=(h * S).tolist()) for h in pieces.hulls]
         vol = np.array([ConvexHull(h).volume for h in pieces.hulls])
         mass = mass_g * vol / vol.sum()           # mass 0: a fixed body

@@ -25,10 +25,24 @@ from ..optional import pybullet, quiet_stdout
 
 @dataclass(frozen=True)
 class Pieces:
-    """Convex pieces (each a vertex array, body frame, mm) and how they were made."""
+    """Convex pieces (each a vertex array, body frame, mm) and how they were made. A
+    piece that spans no volume (flat, or a sliver: what a decomposition leaves of a thin
+    wall or a degenerate triangle) is dropped: it has no mass or inertia to give, and
+    Qhull refuses it."""
 
     hulls: tuple[np.ndarray, ...]
     method: str                   # "convex", "prisms" or "vhacd"
+
+    def __post_init__(self):
+        object.__setattr__(self, "hulls", tuple(h for h in self.hulls if _spans_volume(h)))
+
+
+def _spans_volume(points: np.ndarray, eps: float = 1e-6) -> bool:
+    """Whether ``points`` (n, 3) span three dimensions by more than ``eps`` mm."""
+    p = np.asarray(points, float)
+    if len(p) < 4:
+        return False
+    return bool(np.linalg.svd(p - p.mean(axis=0), compute_uv=False)[-1] > eps)
 
 
 def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, solid, work_dir,
