@@ -192,14 +192,10 @@ def cmd_plan(args) -> int:
                          discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
     if args.out:
         plan = plan.to_file(args.out)
-    print(format_plan(plan, args.explain))
+    print(plan.text(args.explain))
     if args.out:
         print(f"wrote {args.out}" + "".join(f", {f.stl}" for f in plan.fixtures if f.stl))
     return 0
-
-
-def format_plan(plan, explain: str | None = None) -> str:
-    return plan.text(explain)
 
 
 def _read_plan(path: str):
@@ -262,7 +258,7 @@ def cmd_run(args) -> int:
                "fixtures": [f.name for f in plan.fixtures],
                "targets": {k: [str(Path(f).relative_to(out)) for f in v] for k, v in program.files.items()},
                "simulation": "not run (--no-simulate)"}
-    print(format_plan(plan))
+    print(plan.text())
     for name, files in program.files.items():
         print(f"{name}: " + ", ".join(str(Path(f).relative_to(out)) for f in files))
     status = 0
