@@ -14,6 +14,7 @@ simulated state beside the physics') is done here, with the simulator's states.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -75,6 +76,20 @@ class Program:
             raise InputError("the program's layout is not what compiling its plan for this workcell gives "
                              "(another workcell, or another version of archimedes): compile it again", where)
         return replace(program, texts=dict(texts))
+
+    def to_file(self, folder) -> "Program":
+        """Write the program into ``folder`` as ``compile --out`` does: the plan (and its
+        fixtures' STL files), each target's program and ``layout.json``."""
+        from .compiler.skeleton import registry
+        from .fileio import atomic_write
+
+        folder = Path(folder)
+        plan = self.plan.to_file(folder / "plan.yaml")
+        targets = registry()
+        for name, text in sorted(self.texts.items()):
+            atomic_write(folder / targets[name].file_name(plan.assembly), text)
+        atomic_write(folder / "layout.json", json.dumps(self.layout, indent=2, sort_keys=True) + "\n")
+        return replace(self, plan=plan)
 
     @classmethod
     def from_file(cls, folder, assembly, workcell=None, params: dict | None = None, plan=None) -> "Program":
@@ -234,13 +249,9 @@ def toppling_cross_check(plan, asm, modeler, params, steps: list[dict]) -> dict:
 
 
 def _read_json(path) -> dict:
-    import json
-
     return json.loads(Path(path).read_text(encoding="utf-8"))
 
 
 def _read_json_text(data) -> dict:
     """``data`` as JSON gives it back (tuples become lists, keys strings)."""
-    import json
-
     return json.loads(json.dumps(data))

@@ -98,6 +98,12 @@ def test_a_program_round_trips_and_refuses_another_workcell(wheel, tmp_path):
     assert back.to_data() == program.to_data()
     on_disk = archimedes.Program.from_file(tmp_path, asm)
     assert on_disk.texts == program.texts and on_disk.plan == plan
+    copy = tmp_path / "copy"
+    on_disk.to_file(copy)                  # writes what compile --out wrote, byte for byte
+    for name in ("plan.yaml", "nest_plate.stl", "layout.json", "pattern_wheel.v2", "pattern_wheel.mod"):
+        assert (copy / name).read_bytes() == (tmp_path / name).read_bytes(), name
+    with pytest.raises(InputError, match="no solid to write"):
+        back.to_file(tmp_path / "bare")    # its plan came from data alone: no fixture solid
     # another tray moves the slots: the programs no longer fit this compilation
     other = tmp_path / "cell.yaml"
     other.write_text((data_dir("knowledge_base") / "workcell.yaml").read_text()

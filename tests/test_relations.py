@@ -220,3 +220,17 @@ def test_relations_json_is_deterministic(run_cli, tmp_path):
     for name in ("a.json", "b.json"):
         run_cli("analyze", "gearbox", "--out", tmp_path / name)
     assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+
+
+def test_a_modelers_relations_are_computed_once():
+    """The planner and the pipeline's toppling cross-check ask for the same relations."""
+    from archimedes.model import load_assembly
+    from archimedes.modeler import ManifoldModeler
+    from archimedes.relations import analyze
+
+    asm = load_assembly("tall_stack")
+    m = ManifoldModeler(asm)
+    rel = analyze(asm, m)
+    assert analyze(asm, m) is rel
+    assert analyze(asm, ManifoldModeler(asm)) is not rel          # another modeler computes its own
+    assert analyze(load_assembly("tall_stack"), m) is not rel     # as does another assembly

@@ -283,6 +283,10 @@ class Plan:
         from ..fileio import atomic_write, dump_data, file_stem
 
         path = Path(path)
+        for f in self.fixtures:                  # refused before anything is written
+            if f.stl_data is None and f.stl and not (path.parent / f.stl).is_file():
+                raise InputError(f"the plan's fixture {f.name} has no solid to write (a plan made from data "
+                                 "alone carries none): read the plan from its folder", str(path))
         fixtures = []
         for f in self.fixtures:
             if f.stl_data is not None:

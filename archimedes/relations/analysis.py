@@ -8,14 +8,15 @@ Nothing here is declared by hand in the model.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
 
 from ..constants import tol
-from ..model.assembly import Assembly
 from ..boxes import overlapping_pairs
+from ..model.assembly import Assembly
 from ..modeler.protocol import Modeler
 from ..transforms import direction_name
 from .blocking import BlockingOracle, _key
@@ -163,9 +164,33 @@ def candidate_directions(contacts: nx.Graph) -> list[tuple]:
     return dirs
 
 
+_ANALYZED: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # modeler -> (assembly, relations)
+
+
 def analyze(asm: Assembly, modeler: Modeler, oracle_type=BlockingOracle) -> Relations:
     """Deduce the relations of ``asm`` from its geometry (see the module docstring);
-    ``oracle_type`` is the benchmark's hook for its naive baseline."""
+    ``oracle_type`` is the benchmark's hook for its naive baseline.
+
+    A modeler answers for one assembly, so its relations are computed once: asked again
+    with the same modeler and assembly (the planner, then the pipeline's toppling
+    cross-check), this returns the same :class:`Relations`."""
+    if oracle_type is BlockingOracle:
+        try:
+            seen = _ANALYZED.get(modeler)
+        except TypeError:                      # a modeler that cannot be weakly referenced
+            seen = None
+        if seen is not None and seen[0] is asm:
+            return seen[1]
+    rel = _analyze(asm, modeler, oracle_type)
+    if oracle_type is BlockingOracle:
+        try:
+            _ANALYZED[modeler] = (asm, rel)
+        except TypeError:
+            pass
+    return rel
+
+
+def _analyze(asm: Assembly, modeler: Modeler, oracle_type) -> Relations:
     contacts = contact_graph(asm, modeler)
     directions = candidate_directions(contacts)
     oracle = oracle_type(asm, modeler)
