@@ -198,12 +198,6 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def _read_plan(path: str):
-    from .planner.plan import Plan
-
-    return Plan.from_file(path)
-
-
 def _compile(plan, asm, args, out_dir, targets):
     from .pipeline import compile_plan
 
@@ -229,7 +223,9 @@ def _plan_assembly(plan, plan_path, given: str | None):
 
 
 def cmd_compile(args) -> int:
-    plan = _read_plan(args.plan)
+    from .planner.plan import Plan
+
+    plan = Plan.from_file(args.plan)
     asm = _plan_assembly(plan, args.plan, args.assembly)
     targets = [t for x in args.target for t in x.split(",") if t]
     program = _compile(plan, asm, args, args.out, targets)
@@ -296,12 +292,13 @@ def cmd_simulate(args) -> int:
 
     from .errors import InputError
     from .pipeline import Program, compile_plan
+    from .planner.plan import Plan
 
     src = Path(args.plan)
     plan_file = src / "plan.yaml" if src.is_dir() else src
     if src.is_dir() and not plan_file.is_file():
         raise InputError("no plan.yaml in this directory (give a run directory or a plan file)", str(src))
-    plan = _read_plan(str(plan_file))
+    plan = Plan.from_file(plan_file)
     asm = _plan_assembly(plan, plan_file, args.assembly)
     _, _, params = _rules_setup(args)
     if src.is_dir() and (src / "layout.json").is_file():

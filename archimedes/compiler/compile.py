@@ -202,6 +202,12 @@ class Compilation:
         self.location_tools[target.name] = tool_of
         return out
 
+    def model_name(self, target: str, ident: str) -> str:
+        """The model's name that ``ident`` spells in ``target``'s program (itself if the
+        program was compiled elsewhere or by hand)."""
+        names = self.names.get(target)
+        return names.name_of.get(ident, ident) if names else ident
+
     def tool_of_step(self, s) -> str:
         """The tool the program uses for a step: the welder for a weld, else the grasp's."""
         return "welder" if s.operator == "weld" else self.grasps[s.moving[0]].tool

@@ -47,9 +47,9 @@ class Names:
         key = f"{kind}\0{part}"
         if key in self.ident_of:
             return self.ident_of[key]
-        return self._register(key, self.location_form.format(kind=kind, part=spell(part)), shown=False)
+        return self._register(key, self.location_form.format(kind=kind, part=spell(part)))
 
-    def _register(self, name: str, ident: str, shown: bool = True) -> str:
+    def _register(self, name: str, ident: str) -> str:
         if name in self.ident_of:
             return self.ident_of[name]
         ident = shorten(ident, self.limit)
@@ -58,8 +58,6 @@ class Names:
             n += 1
             ident = shorten(f"{ident[: self.limit - 4]}_{n}", self.limit)
         self.ident_of[name], self.name_of[ident] = ident, name
-        if not shown:
-            self.name_of[ident] = name.split("\0", 1)[1]
         return ident
 
     def respelt(self) -> list[dict]:

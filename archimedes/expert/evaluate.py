@@ -21,7 +21,7 @@ from ..model.assembly import Assembly
 from ..relations.analysis import Relations
 from ..resources import knowledge
 from .engine import Firing, build_engine
-from .state import ORIENTATION_NAMES, ORIENTATIONS, StateFacts  # noqa: F401  (ORIENTATION_NAMES: re-exported)
+from .state import ORIENTATIONS, StateFacts
 
 PARAM_FILES = ("toppling", "welder", "tools", "durations", "planner")
 

@@ -283,10 +283,9 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
     locs = dict(prog.locations)
     fits = {}
     cell = runner.cell
-    names = runner.comp.names.get("sim")            # the program's identifiers -> the model's names
 
-    def named(ident: str) -> str:
-        return names.name_of.get(ident, ident) if names else ident
+    def named(ident: str) -> str:                   # the program's identifiers -> the model's names
+        return runner.comp.model_name("sim", ident)
 
     for cmd in prog.commands:
         a = cmd.args

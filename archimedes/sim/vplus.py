@@ -330,8 +330,7 @@ class Interpreter:
             r.log("type", text=rest.strip('"'))
         elif word == "VLOCATE":
             m = re.match(r'^\(\d+, \d+\) "([^"]+)"$', rest)
-            names = r.comp.names.get("vplus")       # the program's identifiers -> the model's names
-            part = names.name_of.get(m.group(1), m.group(1)) if m and names else (m.group(1) if m else None)
+            part = r.comp.model_name("vplus", m.group(1)) if m else None   # identifier -> the model's name
             if part not in r.comp.fits:
                 raise VplusError(f"VLOCATE of an unknown object: {rest}", where)
             self.snapshot = part
