@@ -5,9 +5,11 @@ says ``_deg``. Input units are converted at the edge (the loader); outputs say t
 
 The tolerance model (also in the README):
 
-* Two surfaces closer than ``tol.contact`` (0.01 mm) are in contact.
-* Two parts *interpenetrate* when the volume of their intersection exceeds
-  ``tol.interference`` (0.001 mm^3). Smaller overlaps are tessellation noise.
+* ``tol`` holds the numerical tolerances of the exact predicates: two surfaces closer
+  than ``tol.contact`` (0.01 mm) meet in a blocking test.
+* What a *model* may get away with (a gap that still counts as contact, an overlap that
+  is only tessellation, what counts as a fit) is the user's to set, in
+  ``knowledge_base/tolerances.yaml``, read by :func:`model_tolerances`.
 * A motion along ``d`` *grazes* a face, and so is not blocked by it, when
   ``|d . n| < tol.parallel``; a face met head-on blocks the motion at once.
 * Blocking along a direction is computed exactly on the triangle meshes (vertex-face
@@ -15,6 +17,7 @@ The tolerance model (also in the README):
 """
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 UNITS_TO_MM = {
     "mm": 1.0,
@@ -41,3 +44,47 @@ class Tolerances:
 
 
 tol = Tolerances()
+
+
+@dataclass(frozen=True)
+class ModelTolerances:
+    """``knowledge_base/tolerances.yaml``: how real CAD exports are read."""
+
+    merge_fraction: float      # of the bounding-box diagonal
+    gap: float                 # mm: faces this close touch
+    overlap_depth: float       # mm: a thinner common volume is tessellation
+    overlap_fraction: float    # of the smaller part's volume
+    fit_lateral: float         # mm
+    fit_lateral_fraction: float
+    fit_min_engagement: float  # mm
+    fit_pitch: float           # mm
+
+
+# (section, key, field, lowest, highest)
+_MODEL_KEYS = [
+    ("mesh", "merge_fraction", "merge_fraction", 1e-9, 1e-3),
+    ("contact", "gap_mm", "gap", 1e-4, 2.0),
+    ("interference", "overlap_depth_mm", "overlap_depth", 0.0, 1.0),
+    ("interference", "overlap_fraction", "overlap_fraction", 0.0, 0.1),
+    ("fit", "lateral_mm", "fit_lateral", 0.01, 10.0),
+    ("fit", "lateral_fraction", "fit_lateral_fraction", 0.0, 0.5),
+    ("fit", "min_engagement_mm", "fit_min_engagement", 0.01, 100.0),
+    ("fit", "pitch_mm", "fit_pitch", 0.005, 1.0),
+]
+
+
+@lru_cache(maxsize=None)
+def model_tolerances() -> ModelTolerances:
+    """The model tolerances, each checked to be a number in its range."""
+    from .errors import InputError
+    from .resources import data_dir, knowledge
+
+    data = knowledge("tolerances")
+    where = str(data_dir("knowledge_base") / "tolerances.yaml")
+    values = {}
+    for section, key, name, lo, hi in _MODEL_KEYS:
+        value = (data.get(section) or {}).get(key) if isinstance(data.get(section), dict) else None
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= value <= hi:
+            raise InputError(f"{section}.{key} must be a number from {lo:g} to {hi:g} (got {value!r})", where)
+        values[name] = float(value)
+    return ModelTolerances(**values)

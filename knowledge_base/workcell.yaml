@@ -23,6 +23,13 @@ workcell:
   tool_changer: {rack: [150.0, 450.0, 100.0], spacing: 80.0, lock_io: 6}   # flange 60 mm above: z + 60
   compliance: {rcc: true, lateral_mm: 1.0, angular_deg: 1.5, capture_mm: 0.25}   # capture: chamfer + float
   force_sensor: {guard_threshold_n: 5.0, search_speed_mm_s: 10.0}
+  insertion:                       # fitted parts: the plan gives each fit's engagement and clearance
+    approach_margin_mm: 5.0        # the approach starts this far above the end of the guided travel
+    speed_by_clearance:            # [clearance per side up to (mm), guarded-move speed (mm/s)]
+      - [0.03, 5.0]
+      - [0.1, 10.0]
+      - [0.3, 20.0]
+      - [1.0, 30.0]                # a larger clearance also goes at the last speed
   assembly_station: [450.0, 0.0, 0.0]     # where the fixture or the base part sits
   tray: {corner: [250.0, 250.0, 0.0], size: [400.0, 250.0], spacing: 6.0}
   camera: {position: [450.0, 250.0, 600.0], resolution_px: [1280, 1024], pixel_mm: 0.05}

@@ -22,7 +22,7 @@ from ..transforms import apply
 from .grasp import plan_grasp
 from .names import Names, spell
 from .skeleton import registry
-from .vision import features_of, precompute
+from .vision import precompute, presented_features
 from .workcell import Workcell
 from .workspace import TrayFull, layout_svg, plan_layout
 
@@ -84,7 +84,8 @@ class Compilation:
             self.grasps[p] = plan_grasp(part, up_of[p], modeler, self.robot, self.tcp, pick, place,
                                         tools, prefer=prefer.get(p))
             if part.category in located:
-                self.fits[p] = precompute(p, features_of(part))
+                # the features as the part lies in the tray: turned as it is presented
+                self.fits[p] = precompute(p, *presented_features(part, self.part_frame(p)[:3, :3]))
         self._share_fits()
 
     def frame(self, up: tuple, station=None, parts: tuple | None = None) -> np.ndarray:
@@ -183,7 +184,7 @@ class Compilation:
             if s.operator == "join":
                 body.append(self._join(target, s, loc, ident))
                 continue
-            body += self._part_moves(target, s.operator, s.index, list(s.moving), s.base, loc, ident)
+            body += self._part_moves(target, s, loc, ident)
         out.append({"action": "locations", "locations": [
             {"name": n, "x": f"{x:.3f}", "y": f"{y:.3f}", "z": f"{z:.3f}", "yaw": f"{yaw:.3f}",
              **target.location(x, y, z, yaw)} for n, (x, y, z, yaw) in locs.items()]})
@@ -232,21 +233,27 @@ class Compilation:
         return {"action": "join", "index": s.index + 1, "moving": ", ".join(moving),
                 "base": ", ".join(s.base), "part": lead, "part_id": ident(lead),
                 "pick": loc("pick", "sub_" + lead, pick, tool=g.tool),
-                "place": loc("place", "sub_" + lead, place, tool=g.tool), "clear": CLEAR, "search_from": SEARCH_FROM,
+                "place": loc("place", "sub_" + lead, place, tool=g.tool),
+                "clear": round(max(CLEAR, (s.engagement_mm or 0.0) + self.cell.insertion["approach_margin_mm"]), 1),
+                "search_from": round(max(SEARCH_FROM, s.engagement_mm or 0.0), 1),
+                "search_speed": f"{self.cell.insertion_speed(s.clearance_mm):g}",
                 "grip_io": t.get("io_close", t.get("io_on", 1)), "release_io": t.get("io_open", t.get("io_off", 2)),
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
                 "tool": f"t_{g.tool}"}
 
-    def _clearance(self, p) -> float:
-        """How far above its seat a part's approach starts: ``CLEAR``, or more when a part
-        already placed under its footprint stands taller (a spacer onto a long rod must
-        come in above the rod's top, or it sweeps the rod over)."""
+    def _clearance(self, p, engagement: float | None = None) -> float:
+        """How far above its seat a part's approach starts: ``CLEAR``; more when the part
+        is guided for longer than that on its way in (its engagement, plus the cell's
+        approach margin), so that it arrives above its mate rather than inside it; and
+        more when a part already placed under its footprint stands taller (a spacer onto
+        a long rod must come in above the rod's top, or it sweeps the rod over)."""
         lo, hi = self._extents(self.part_frame(p))
         i = self.order.index(p)
         reach_lo, reach_hi = lo[i, :2] - 1.0, hi[i, :2] + 1.0
         under = np.all(lo[:i, :2] <= reach_hi, axis=1) & np.all(hi[:i, :2] >= reach_lo, axis=1)
         top = float(hi[:i, 2][under].max()) if under.any() else -np.inf
-        return round(max(CLEAR, top - float(lo[i, 2]) + 5.0), 1)
+        guided = (engagement or 0.0) + self.cell.insertion["approach_margin_mm"]
+        return round(max(CLEAR, guided, top - float(lo[i, 2]) + 5.0), 1)
 
     def _extents(self, frame: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Each part's box in the cell under ``frame`` (rows in assembly order)."""
@@ -256,7 +263,12 @@ class Compilation:
             self._boxes[key] = (np.array([v.min(axis=0) for v in boxes]), np.array([v.max(axis=0) for v in boxes]))
         return self._boxes[key]
 
-    def _part_moves(self, target, operator, index, parts, base, loc, ident) -> list[dict]:
+    def _part_moves(self, target, s, loc, ident) -> list[dict]:
+        """Pick and place (or insert, onsert) the moving parts of step ``s``. A fitted
+        part's guarded move starts its engagement above the seat (at least
+        ``SEARCH_FROM``), so that the whole guided travel is compliant and watched by the
+        force guard, at the speed the cell gives for its clearance."""
+        operator, index, parts, base = s.operator, s.index, list(s.moving), s.base
         out = []
         items = []
         for p in parts:
@@ -270,16 +282,20 @@ class Compilation:
                             "fit": ident(f"fit_{spell(self.fit_owner[p])}"),
                             "pick": loc("pick", source, pick, tool=g.tool)})
             items.append({"part": p, "part_id": ident(p), "pick": loc("pick", source, pick, tool=g.tool),
-                          "place": loc("place", p, place, tool=g.tool), "clear": self._clearance(p)})
+                          "place": loc("place", p, place, tool=g.tool),
+                          "clear": self._clearance(p, s.engagement_mm)})
         t = self.cell.tools[self.grasps[parts[0]].tool]
         grip = t.get("io_close", t.get("io_on", 1))
         release = t.get("io_open", t.get("io_off", 2))
         kind = operator if operator in ("place", "insert", "onsert", "multi-insert", "multi-onsert") else "place"
+        search_from = round(max(SEARCH_FROM, s.engagement_mm or 0.0), 1)
         step = {"action": kind, "index": index + 1, "parts": items, "part": parts[0], "part_id": ident(parts[0]),
                 "pick": items[0]["pick"], "place": items[0]["place"], "base": ", ".join(base) or "the table",
-                "clear": items[0]["clear"], "search_from": SEARCH_FROM, "grip_io": grip, "release_io": release,
+                "clear": items[0]["clear"], "search_from": search_from, "grip_io": grip, "release_io": release,
                 "force": self.cell.data["force_sensor"]["guard_threshold_n"], "guard_di": 1001,
-                "search_speed": self.cell.data["force_sensor"]["search_speed_mm_s"],
+                "search_speed": f"{self.cell.insertion_speed(s.clearance_mm):g}",
+                "engagement": f"{s.engagement_mm:g} mm" if s.engagement_mm is not None else "not measured",
+                "clearance": f"{s.clearance_mm:g} mm" if s.clearance_mm is not None else "not measured",
                 "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}
         out.append(step)
         return out

@@ -27,6 +27,7 @@ class VisionFit:
     nominal: np.ndarray      # (n, 2), relative to origin
     origin: np.ndarray       # (2,)
     matrix: np.ndarray       # (4, 2n)
+    design_points: np.ndarray | None = None   # (n, 3): the part's points the features are
 
     def to_data(self) -> dict:
         return {"part": self.part, "features": np.round(self.nominal + self.origin, 6).tolist(),
@@ -42,8 +43,9 @@ def design_matrix(points: np.ndarray) -> np.ndarray:
     return a
 
 
-def precompute(part: str, features: np.ndarray) -> VisionFit:
-    """The compile-time half: centre the features and take the pseudo-inverse."""
+def precompute(part: str, features: np.ndarray, design_points: np.ndarray | None = None) -> VisionFit:
+    """The compile-time half: centre the features and take the pseudo-inverse.
+    ``design_points`` are the part's points (design frame) that show as the features."""
     f = np.asarray(features, float)
     if len(f) < 2:
         raise ValueError(f"part '{part}' needs at least two features to be located")
@@ -52,7 +54,8 @@ def precompute(part: str, features: np.ndarray) -> VisionFit:
     a = design_matrix(nominal)
     if np.linalg.matrix_rank(a) < 4:
         raise ValueError(f"the features of part '{part}' do not fix its pose")
-    return VisionFit(part, nominal, origin, np.linalg.pinv(a))
+    points = np.c_[f, np.zeros(len(f))] if design_points is None else np.asarray(design_points, float)
+    return VisionFit(part, nominal, origin, np.linalg.pinv(a), points)
 
 
 def solve(fit: VisionFit, measured: np.ndarray) -> dict:
@@ -65,14 +68,28 @@ def solve(fit: VisionFit, measured: np.ndarray) -> dict:
 
 
 def features_of(part, count: int = 8) -> np.ndarray:
-    """Feature points of a part seen from above: corners of its top-view outline (at most
-    ``count``, spread evenly), in the design frame's x, y.
+    """Feature points of a part seen from above in its design frame (see
+    :func:`presented_features`)."""
+    return presented_features(part, np.eye(3), count)[0]
+
+
+def presented_features(part, rotation: np.ndarray, count: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """Feature points of a part presented turned by ``rotation`` (design to tray axes),
+    seen from above: corners of its top-view outline (at most ``count``, spread evenly),
+    as tray-plane x, y, and the part's vertices (design frame) that show as them.
 
     The fit takes the correspondence of measured to nominal features as known (the
     nominal pose is known, so features are matched by nearness). For a round part the
     outline alone cannot show its rotation; only its position is then meaningful.
     """
-    outline = part.solid.project().hull()
-    ring = np.asarray(outline.to_polygons()[0], float)
+    r = np.asarray(rotation, float)
+    m = np.eye(4)[:3]
+    m[:, :3] = r
+    solid = part.solid if np.allclose(r, np.eye(3)) else part.solid.transform(m.tolist())
+    ring = np.asarray(solid.project().hull().to_polygons()[0], float)
     idx = np.linspace(0, len(ring), num=min(count, len(ring)), endpoint=False).astype(int)
-    return ring[idx]
+    xy = ring[idx]
+    v = part.design_vertices
+    turned = v @ r.T
+    nearest = np.argmin(np.linalg.norm(turned[None, :, :2] - xy[:, None, :], axis=2), axis=1)
+    return xy, v[nearest]

@@ -100,6 +100,43 @@ class Workcell:
     def tcp(self, tool: str) -> float:
         return float(self.tools[tool]["tcp"][2])
 
+    @property
+    def insertion(self) -> dict:
+        """The ``insertion`` section: ``approach_margin_mm`` and ``speed_by_clearance``
+        (absent: a 5 mm margin, and the force sensor's search speed for every fit)."""
+        return self.data.get("insertion") or {"approach_margin_mm": 5.0, "speed_by_clearance": []}
+
+    def insertion_speed(self, clearance: float | None) -> float:
+        """The guarded-move speed (mm/s) for a fit of ``clearance`` mm per side: the first
+        row of ``speed_by_clearance`` whose clearance is at least it (the last row beyond
+        them all); the search speed when the clearance is unknown or there is no table."""
+        table = self.insertion["speed_by_clearance"]
+        if clearance is None or not table:
+            return float(self.data["force_sensor"]["search_speed_mm_s"])
+        for limit, speed in table:
+            if clearance <= limit:
+                return float(speed)
+        return float(table[-1][1])
+
+
+def _check_insertion(section, where: Where) -> None:
+    check_keys(section, {"approach_margin_mm", "speed_by_clearance"}, where,
+               {"approach_margin_mm", "speed_by_clearance"})
+    margin = section["approach_margin_mm"]
+    if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0 <= margin <= 200:
+        raise where.error("approach_margin_mm must be a number of mm from 0 to 200")
+    rows = section["speed_by_clearance"]
+    if not isinstance(rows, list) or not rows:
+        raise where.error("speed_by_clearance must be a list of [clearance mm, speed mm/s] rows")
+    last = -1.0
+    for row in rows:
+        ok = (isinstance(row, list) and len(row) == 2
+              and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in row))
+        if not ok or not (row[0] > last and 0 < row[1] <= 500):
+            raise where.error("each speed_by_clearance row is [clearance mm, speed mm/s], "
+                              f"clearances rising and speeds from 0 to 500 (got {row!r})")
+        last = row[0]
+
 
 def load_workcell(path: str | Path | None = None) -> Workcell:
     """Read a workcell description (default: the bundled Adept Two-like cell)."""
@@ -108,8 +145,10 @@ def load_workcell(path: str | Path | None = None) -> Workcell:
     where = Where(path)
     check_keys(top, {"workcell"}, where.at(top), {"workcell"})
     cell = top["workcell"]
-    check_keys(cell, {"name", "robot", "tools", "tool_changer", "compliance", "force_sensor",
+    check_keys(cell, {"name", "robot", "tools", "tool_changer", "compliance", "force_sensor", "insertion",
                       "assembly_station", "tray", "camera", "flipper", "simulation"}, where.at(cell), {"robot", "tools", "assembly_station", "tray"})
+    if "insertion" in cell:
+        _check_insertion(cell["insertion"], where.at(cell, "insertion"))
     robot = cell["robot"]
     check_keys(robot, {"kind", "base", "link_1", "link_2", "flange_height", "joints", "max_speed_mm_s",
                        "payload_g"}, where.at(robot), {"link_1", "link_2", "flange_height", "joints"})

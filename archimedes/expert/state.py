@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import tol
+from ..constants import model_tolerances, tol
 from ..knowledge_base.facts import (AlignedHoles, BelowSupport, Column, Entry, Fit, Orientation, Param, Part,
                                     State, Supported, WeldSeam, WeldVisibility)
 from ..model.assembly import Assembly
@@ -29,6 +29,7 @@ class StateFacts:
     def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict, fixtures=()):
         self.asm, self.rel, self.modeler, self.params = assembly, relations, modeler, params
         self.fixtures = tuple(fixtures)
+        self.limits = model_tolerances()
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
@@ -102,28 +103,21 @@ class StateFacts:
         state = set(placed_parts) | {p}
         rel = self.rel
         # how it can come in: reverse of a free removal direction
-        for d in rel.directions:
-            if rel.removable(p, state, d):
-                approach = tuple(0.0 - x for x in d)
-                facts.append(Entry(step=step, part=p, direction=approach,
-                                   from_above=bool(np.dot(approach, up) <= -0.9)))
-        # cylindrical fits with placed parts
+        ways_out = [d for d in rel.directions if rel.removable(p, state, d)]
+        for d in ways_out:
+            approach = tuple(0.0 - x for x in d)
+            facts.append(Entry(step=step, part=p, direction=approach,
+                               from_above=bool(np.dot(approach, up) <= -0.9)))
+        # fits with placed parts: guided by them along a way out (any profile)
         fits: dict[tuple[str, bool], list[str]] = {}
-        g = rel.contacts
-        for q in placed_parts:
-            if not g.has_edge(p, q):
-                continue
-            for c in g.edges[p, q]["contacts"]:
-                if c.kind != "cylindrical":
-                    continue
-                role = c.role if c.a == p else ("hole" if c.role == "peg" else "peg")
-                vertical = bool(abs(np.dot(c.axis, up)) > 0.9)
-                fits.setdefault((role, vertical), []).append(q)
+        for d in ways_out:
+            for c in self.fits(p, placed_parts, d):
+                fits.setdefault((c.role, bool(np.dot(d, up) >= 0.9)), []).append(c.b)
         for (role, vertical), others in sorted(fits.items()):
             facts.append(Fit(step=step, part=p, others=tuple(sorted(set(others))), role=role,
                              vertical=vertical))
         # support, sideways hold, and the free column
-        on_table = low <= table + tol.contact
+        on_table = low <= table + self.limits.gap
         rests_on = self._supports(p, state, up)
         down = tuple(float(-x) for x in up)
         if not rests_on and not on_table and not rel.removable(p, state, down):
@@ -134,7 +128,7 @@ class StateFacts:
             rests_on = rests_on + ("table",)
         held = bool(self._held(p, state, up))
         facts.append(Supported(step=step, part=p, on=rests_on, held=held))
-        if low < table - tol.contact and table - low > self._pocket(p):
+        if low < table - self.limits.gap and table - low > self._pocket(p):
             facts.append(BelowSupport(step=step, part=p, depth=round(table - low, 6)))
         if not held and rests_on:
             facts.append(self._column(step, p, state, up, table))
@@ -145,13 +139,24 @@ class StateFacts:
         blocked along every candidate direction across the up direction."""
         if self._cradled(p):
             return True
-        g = self.rel.contacts
-        for q in g.neighbors(p):
-            if q in state and any(c.kind == "cylindrical" and abs(np.dot(c.axis, up)) > 0.9
-                                  for c in g.edges[p, q]["contacts"]):
-                return True
+        if self.fits(p, [q for q in state if q != p], tuple(float(x) for x in up)):
+            return True
         across = [d for d in self.rel.directions if abs(np.dot(d, up)) < 1e-9]
         return bool(across) and not any(self.rel.removable(p, state, d) for d in across)
+
+    def fits(self, p: str, others, way_out) -> list:
+        """The sliding fits of ``p`` in (or around) the parts ``others`` that are near it,
+        when it leaves along ``way_out`` (the modeler's :meth:`fit` query)."""
+        lo, hi = self.asm.parts[p].bounds
+        reach = max(self.limits.fit_lateral, self.limits.fit_lateral_fraction * float(np.max(hi - lo))) + self.limits.gap
+        out = []
+        for q in sorted(others):
+            qlo, qhi = self.asm.parts[q].bounds
+            if np.all(qlo <= hi + reach) and np.all(lo <= qhi + reach):
+                c = self.modeler.fit(p, q, way_out)
+                if c is not None:
+                    out.append(c)
+        return out
 
     def _supports(self, p, state, up) -> tuple[str, ...]:
         """The placed parts ``p`` rests on: touching it, and in its way downwards."""

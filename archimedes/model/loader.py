@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..constants import UNITS_TO_MM, tol
+from ..constants import model_tolerances, UNITS_TO_MM, tol
 from ..errors import InputError
 from ..resources import data_dir, knowledge
 from ..transforms import pose
@@ -345,15 +345,29 @@ def _validate(asm: Assembly, check_interference: bool) -> None:
         if not part.material:
             part.material, part.material_inferred = default_material(part.category), True
     if check_interference:
-        for a, b, vol in interpenetrations(asm):
+        for a, b, vol, depth, tessellation in interpenetrations(asm):
+            deep = f"{depth:.3g} mm deep" if np.isfinite(depth) else f"more than {model_tolerances().overlap_depth:g} mm deep"
+            if tessellation:
+                asm.warnings.append(
+                    f"parts '{a}' and '{b}' overlap by {vol:.3g} mm^3, {deep}: "
+                    "tessellation of their mating faces, taken as contact")
+                continue
             raise InputError(
-                f"parts '{a}' and '{b}' interpenetrate in the assembled pose "
-                f"({vol:.4g} mm^3 in common; at most {tol.interference:g} mm^3 is allowed)",
-                asm.source)
+                f"parts '{a}' and '{b}' interpenetrate in the assembled pose: {vol:.4g} mm^3 "
+                f"in common, {deep} (up to {model_tolerances().overlap_depth:g} mm deep, or "
+                f"{model_tolerances().overlap_fraction:g} of the smaller part, is taken as "
+                "tessellation: knowledge_base/tolerances.yaml)", asm.source)
 
 
-def interpenetrations(asm: Assembly) -> list[tuple[str, str, float]]:
-    """Pairs of parts whose common volume exceeds ``tol.interference``, with the volume."""
+def interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]]:
+    """Pairs of parts with a common volume, as ``(a, b, volume mm^3, depth mm,
+    tessellation)``: ``depth`` is :func:`~archimedes.modeler.geometry.overlap_depth`
+    (``inf`` past the overlap tolerance of ``knowledge_base/tolerances.yaml``), and
+    ``tessellation`` says it is within that tolerance or a tiny fraction of the smaller
+    part."""
+    from ..modeler.geometry import overlap_depth
+
+    limits = model_tolerances()
     names = asm.names
     boxes = np.array([asm.parts[n].bounds for n in names])
     found, seen = [], {}
@@ -363,8 +377,12 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float]]:
         key = (a.signature, b.signature,
                (np.round(np.linalg.solve(a.world_from_part, b.world_from_part), 9) + 0.0).tobytes())
         if key not in seen:
-            seen[key] = (a.solid ^ b.solid).volume()
-        vol = seen[key]
+            vol = (a.solid ^ b.solid).volume()
+            depth = (overlap_depth(a.design_vertices, a.faces, b.design_vertices, b.faces, limits.overlap_depth)
+                     if vol > tol.interference else 0.0)
+            smaller = min(a.solid.volume(), b.solid.volume())
+            seen[key] = (vol, depth, depth <= limits.overlap_depth or vol <= limits.overlap_fraction * smaller)
+        vol, depth, tessellation = seen[key]
         if vol > tol.interference:
-            found.append((a.name, b.name, float(vol)))
+            found.append((a.name, b.name, float(vol), float(depth), bool(tessellation)))
     return found

@@ -1,8 +1,8 @@
 """Parts and assemblies from files: meshes (trimesh), scenes (GLB, 3MF, STEP) and DXF.
 
-Each reader returns meshes in millimetres in the file's own frame. A mesh that is not
-watertight is repaired with trimesh when that is possible; the repair is reported as a
-warning, and a mesh that stays open is an error.
+Each reader returns meshes in millimetres in the file's own frame, made solids by
+:mod:`archimedes.model.repair` (merged, split at T-junctions, filled; each repair is a
+warning, and a mesh that stays open is an error that says where).
 """
 
 from __future__ import annotations
@@ -48,22 +48,15 @@ def _load_any(path: Path):
 
 
 def clean_solid(mesh, where: str, warnings: list[str]):
-    """Merge, check and if needed repair ``mesh`` into a watertight, outward-facing solid."""
+    """``mesh`` as a closed, outward-facing solid (see :mod:`archimedes.model.repair` for
+    what is merged, split and filled, and when a mesh is refused)."""
+    from ..constants import model_tolerances
+    from .repair import solidify
+
     trimesh = _trimesh()
-    mesh = trimesh.Trimesh(vertices=np.asarray(mesh.vertices, float), faces=np.asarray(mesh.faces),
-                           process=True, validate=True)
-    if len(mesh.faces) == 0:
-        raise InputError("mesh has no triangles", where)
-    if not mesh.is_watertight or not mesh.is_winding_consistent:
-        before = len(mesh.faces)
-        trimesh.repair.fill_holes(mesh)
-        trimesh.repair.fix_winding(mesh)
-        mesh.remove_unreferenced_vertices()
-        if not mesh.is_watertight or not mesh.is_winding_consistent:
-            raise InputError("mesh is not watertight and trimesh could not repair it "
-                             "(open edges remain); close the solid in the CAD tool", where)
-        warnings.append(f"{where}: mesh was not watertight; repaired by trimesh "
-                        f"({len(mesh.faces) - before} triangles added)")
+    v, f = solidify(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), where, warnings,
+                    model_tolerances().merge_fraction)
+    mesh = trimesh.Trimesh(vertices=v, faces=f, process=False)
     if mesh.volume < 0:
         mesh.invert()
     if abs(mesh.volume) < 1e-12:

@@ -120,6 +120,14 @@ class TcpModeler:
     def _contacts(self, a: str, b: str) -> tuple[Contact, ...]:
         return tuple(_contact(c) for c in self._call("contacts", a=a, b=b))
 
+    def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
+        return self._fit(a, b, _vec(direction))
+
+    @lru_cache(maxsize=100_000)
+    def _fit(self, a: str, b: str, d: tuple) -> Contact | None:
+        found = self._call("fit", a=a, b=b, direction=list(d))
+        return None if found is None else _contact(found)
+
     def support_penetration(self, a: str, plane_point, plane_normal) -> float:
         return float(self._call("support_penetration", a=a, plane_point=list(_vec(plane_point)),
                                 plane_normal=list(_vec(plane_normal))))
@@ -159,7 +167,8 @@ def _tuple(v) -> tuple | None:
 def _contact(d: dict) -> Contact:
     return Contact(d["a"], d["b"], d["kind"], float(d["area"]), _tuple(d["point"]),
                    normal=_tuple(d.get("normal")), axis=_tuple(d.get("axis")),
-                   radius=d.get("radius"), clearance=d.get("clearance"), role=d.get("role"))
+                   radius=d.get("radius"), clearance=d.get("clearance"), role=d.get("role"),
+                   engagement=d.get("engagement"))
 
 
 def opener(address: str | None):

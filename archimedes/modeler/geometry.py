@@ -422,6 +422,30 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
 CLEAR_OVERLAP = 1e-6
 
 
+def overlap_depth(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, upto: float) -> float:
+    """How deep solids A and B overlap: the least inward offset of A's surface (along its
+    vertex normals) that leaves them no common volume, to 1 % of ``upto`` by bisection.
+    ``0.0`` when they do not overlap, ``inf`` when even an offset of ``upto`` leaves a
+    common volume (they interpenetrate more deeply than that)."""
+    man_b = _manifold(vb, fb)
+
+    def common(depth):
+        man_a = _manifold(shrink(va, fa, depth), fa) if depth > 0 else _manifold(va, fa)
+        if man_a is None or man_b is None:
+            return np.inf
+        return (man_a ^ man_b).volume()
+
+    if common(0.0) <= CLEAR_OVERLAP:
+        return 0.0
+    if common(upto) > CLEAR_OVERLAP:
+        return float("inf")
+    lo, hi = 0.0, upto
+    while hi - lo > 0.01 * upto:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if common(mid) > CLEAR_OVERLAP else (lo, mid)
+    return hi
+
+
 def _manifold(vertices, faces) -> mf.Manifold | None:
     """The mesh as a manifold3d solid, or ``None`` if manifold3d does not take it."""
     try:

@@ -9,12 +9,13 @@ from typing import Sequence
 import manifold3d as mf
 import numpy as np
 
-from ..constants import tol
+from ..constants import model_tolerances, tol
 from ..errors import InputError
 from ..model.assembly import Assembly
 from ..resources import knowledge
 from ..transforms import apply, cross
 from . import geometry as g
+from .fits import FitLimits, sliding_fit
 from .protocol import Contact, Properties, RestingPose
 
 
@@ -81,6 +82,12 @@ class ManifoldModeler:
         self._local_along: dict[tuple, float | bool] = {}
         self._poses: dict[tuple, tuple[RestingPose, ...]] = {}
         self._shapes: dict[tuple, tuple] = {}
+        self._overlaps: dict[tuple, float] = {}
+        limits = model_tolerances()
+        self.gap = limits.gap
+        self.overlap_limit = limits.overlap_depth
+        self.fit_limits = FitLimits(limits.fit_lateral, limits.fit_lateral_fraction,
+                                    limits.fit_min_engagement, limits.fit_pitch, limits.overlap_depth)
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -108,12 +115,44 @@ class ManifoldModeler:
         return self._along(a, b, d, g.free_distance)
 
     def _along(self, a: str, b: str, d: tuple, query):
-        """``query(va, fa, vb, fb, d)`` for the pair, once for all congruent pairs."""
+        """``query(va, fa, vb, fb, d, contact)`` for the pair, once for all congruent
+        pairs. Parts whose mating faces overlap by tessellation (the loader lets through
+        overlaps thinner than the overlap tolerance) are tested with a contact tolerance
+        that erodes the overlap away, so that it reads as touching."""
         rotation = self._part(a).world_from_part[:3, :3]
         key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), query.__name__)
         if key not in self._local_along:
-            self._local_along[key] = query(*self._mesh(a), *self._mesh(b), d)
+            contact = max(tol.contact, 2.2 * self._overlap_depth(a, b) + tol.contact)
+            self._local_along[key] = query(*self._mesh(a), *self._mesh(b), d, contact)
         return self._local_along[key]
+
+    def _overlap_depth(self, a: str, b: str) -> float:
+        """How deep (mm) the two parts overlap in the assembled pose: 0 when they do not,
+        and 0 past the overlap tolerance (the loader refuses such a model, unless told
+        not to check; then the overlap blocks as material does)."""
+        key = self._pair_key(a, b)
+        if key not in self._overlaps:
+            depth = 0.0
+            if (self._part(a).solid ^ self._part(b).solid).volume() > tol.interference:
+                depth = g.overlap_depth(*self._mesh(a), *self._mesh(b), self.overlap_limit)
+            self._overlaps[key] = depth if np.isfinite(depth) else 0.0
+        return self._overlaps[key]
+
+    def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
+        d = g.unit(direction)
+        world_from_a = self._part(a).world_from_part
+        key = self._pair_key(a, b) + (_rounded(world_from_a[:3, :3].T @ d).tobytes(), "fit")
+        if key not in self._local_along:         # kept in a's frame, for congruent pairs
+            found = sliding_fit(*self._mesh(a), *self._mesh(b), d, self.fit_limits, self.gap)
+            if found is not None:
+                found = replace(found, point=_t(apply(np.linalg.inv(world_from_a), np.array([found.point]))[0]))
+            self._local_along[key] = found
+        found = self._local_along[key]
+        if found is None:
+            return None
+        point = _t(apply(world_from_a, np.array([found.point]))[0])
+        return Contact(a, b, "fit", 0.0, point, axis=_t(d), clearance=found.clearance,
+                       role=found.role, engagement=found.engagement)
 
     def _pair_key(self, a: str, b: str) -> tuple:
         """What a query about a pair depends on: the two part models and b's pose in a's
@@ -248,10 +287,10 @@ class ManifoldModeler:
     def _contacts(self, a: str, b: str) -> list[Contact]:
         va, fa = self._mesh(a)
         vb, fb = self._mesh(b)
-        if not _boxes_near(va, vb, tol.fit_clearance + tol.contact):
+        if not _boxes_near(va, vb, max(self.gap, tol.fit_clearance) + tol.contact):
             return []
         fits = _cylindrical_contacts(a, b, va, fa, vb, fb)
-        planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb)
+        planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb, self.gap)
                   if not any(_on_fit(c, f) for f in fits)]
         return planar + fits
 
@@ -293,14 +332,15 @@ def _boxes_near(va, vb, margin) -> bool:
     return bool(np.all(va.min(0) - margin <= vb.max(0)) and np.all(vb.min(0) - margin <= va.max(0)))
 
 
-def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
-    """Opposed coplanar faces; the area is the exact intersection of the two face sets."""
+def _planar_contacts(a, b, va, fa, vb, fb, gap: float) -> list[Contact]:
+    """Opposed faces, coplanar or facing across a gap of at most ``gap``; the area is
+    the exact intersection of the two face sets."""
     ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
     na, nb = g.face_normals(ta), g.face_normals(tb)
     da, db = np.einsum("ij,ij->i", na, ta[:, 0]), np.einsum("ij,ij->i", nb, tb[:, 0])
     key_a = np.round(na, 4)
     out = []
-    for key in np.unique(key_a, axis=0):
+    for key in np.unique(key_a[np.linalg.norm(na, axis=1) > 0.5], axis=0):   # not degenerate faces
         sa = np.all(key_a == key, axis=1)
         n = g.unit(key)
         sb = np.einsum("ij,j->i", nb, n) < -1 + 1e-6
@@ -308,7 +348,8 @@ def _planar_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
             continue
         for off in np.unique(np.round(da[sa] / tol.contact)):
             pa = sa & (np.abs(da - off * tol.contact) <= tol.contact)
-            pb = sb & (np.abs(-db - off * tol.contact) <= 1.5 * tol.contact)
+            across = -db - off * tol.contact                 # b's face beyond a's (a gap) or inside
+            pb = sb & (across >= -1.5 * tol.contact) & (across <= gap + 1.5 * tol.contact)
             if not pb.any():
                 continue
             u, w = g.basis(n)

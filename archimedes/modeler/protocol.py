@@ -15,9 +15,13 @@ from typing import Protocol, Sequence, runtime_checkable
 class Contact:
     """A contact patch between part ``a`` and part ``b``.
 
-    ``kind`` is ``"planar"`` (touching faces; ``normal`` points from a into b) or
-    ``"cylindrical"`` (a peg-in-hole fit about ``axis`` through ``point``; ``role`` says
-    whether ``a`` is the ``"peg"`` or the ``"hole"``, ``clearance`` is the radial gap).
+    ``kind`` is ``"planar"`` (touching faces, or facing across less than the gap
+    tolerance; ``normal`` points from a into b), ``"cylindrical"`` (a peg-in-hole fit
+    about ``axis`` through ``point``; ``role`` says whether ``a`` is the ``"peg"`` or the
+    ``"hole"``, ``clearance`` is the radial gap) or ``"fit"`` (a sliding fit of any
+    profile, from :meth:`Modeler.fit`: ``axis`` is a's way out, ``engagement`` how far it
+    travels along it before it is free of b, ``clearance`` the gap per side between the
+    guiding walls, ``point`` a's lowest point along the way in).
     """
 
     a: str
@@ -30,6 +34,7 @@ class Contact:
     radius: float | None = None
     clearance: float | None = None
     role: str | None = None
+    engagement: float | None = None
 
     def to_data(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
@@ -95,6 +100,11 @@ class Modeler(Protocol):
 
     def contacts(self, a: str, b: str) -> list[Contact]:
         """Contact patches between a and b within the contact tolerance."""
+
+    def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
+        """a's sliding fit in (or around) b when a leaves b along ``direction``: a
+        ``"fit"`` contact with its engagement and clearance, or ``None`` when a is not
+        guided by b along the way (or does not leave it along ``direction``)."""
 
     def support_penetration(self, a: str, plane_point: Sequence[float],
                             plane_normal: Sequence[float]) -> float:

@@ -216,6 +216,10 @@ def _footprint(session: Session, args: dict):
     return {"area": area, "outline": outline}
 
 
+def _data_or_none(x):
+    return None if x is None else x.to_data()
+
+
 QUERIES = {
     "part_names": lambda s, a: s.modeler.part_names(),
     "interference": lambda s, a: s.modeler.interference(_name(a, "a"), _name(a, "b")),
@@ -224,6 +228,8 @@ QUERIES = {
     "collides_along": lambda s, a: s.modeler.collides_along(
         _name(a, "a"), _name(a, "b"), _vectors(a, "direction", single=True)),
     "contacts": lambda s, a: [c.to_data() for c in s.modeler.contacts(_name(a, "a"), _name(a, "b"))],
+    "fit": lambda s, a: _data_or_none(s.modeler.fit(_name(a, "a"), _name(a, "b"),
+                                                    _vectors(a, "direction", single=True))),
     "support_penetration": lambda s, a: s.modeler.support_penetration(
         _name(a, "a"), _vectors(a, "plane_point", single=True), _vectors(a, "plane_normal", single=True)),
     "visibility": _visibility,

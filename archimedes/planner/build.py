@@ -66,33 +66,25 @@ def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
 FITTED = ("insert", "multi-insert", "onsert", "multi-onsert")
 
 
-def fit_of(asm, contacts: nx.Graph, moving, base, direction) -> tuple[float | None, float | None]:
+def fit_of(modeler, moving, base, direction) -> tuple[float | None, float | None]:
     """``(engagement_mm, clearance_mm)`` of parts ``moving`` fitted along ``direction``
-    (the approach) onto ``base``: how far each must travel back out, along the reverse,
-    before it is clear of the parts it fits (its lowest point past their highest, along
-    that way out; at most its own length), the largest of them; and the smallest radial
-    gap of their cylindrical fits. ``(None, None)`` when no moving part has a fit."""
-    out = -np.asarray(direction, float)
-    engagement, clearance = None, None
-    for p in moving:
-        fits = [(q, c) for q in base if contacts.has_edge(p, q)
-                for c in contacts.edges[p, q]["contacts"] if c.kind == "cylindrical"]
-        if not fits:
-            continue
-        along = asm.parts[p].design_vertices @ out
-        top = max(float((asm.parts[q].design_vertices @ out).max()) for q, _ in fits)
-        depth = min(max(top - float(along.min()), 0.0), float(np.ptp(along)))
-        engagement = depth if engagement is None else max(engagement, depth)
-        gap = min(float(c.clearance or 0.0) for _, c in fits)
-        clearance = gap if clearance is None else min(clearance, gap)
+    (the approach) into or onto ``base``, from the modeler's sliding fits along the way
+    back out: the largest engagement (how far a part travels out before it is free of
+    the parts it fits) and the smallest clearance. ``(None, None)`` when no moving part
+    is guided by the base."""
+    out = tuple(0.0 - float(x) for x in direction)
+    fits = [c for p in moving for q in base for c in [modeler.fit(p, q, out)] if c is not None]
+    if not fits:
+        return None, None
     r = (lambda x: None if x is None else round(x, 4) + 0.0)
-    return r(engagement), r(clearance)
+    gaps = [c.clearance for c in fits if c.clearance is not None]
+    return r(max(c.engagement for c in fits)), r(min(gaps) if gaps else None)
 
 
-def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, contacts: nx.Graph,
+def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
                subassembly: str = "main") -> Plan:
-    """The plan of a search outcome (one assembly in one orientation); ``contacts`` is
-    the relations' contact graph (for each fit's engagement and clearance)."""
+    """The plan of a search outcome (one assembly in one orientation); ``modeler``
+    answers each fit's engagement and clearance."""
     ev = outcome.evaluation
     orient = orientation_data(outcome.orientation)
     steps = []
@@ -106,7 +98,7 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, contacts: nx
         if op["kind"] == "weld":
             weld = {"name": op["weld"], "surfaces": [list(p) for p in op["surfaces"]]}
         words, facts = _explanations(ev, op["first_step"], op["last_step"])
-        engagement, clearance = (fit_of(asm, contacts, op["parts"], op["base"], op["direction"])
+        engagement, clearance = (fit_of(modeler, op["parts"], op["base"], op["direction"])
                                  if op["kind"] in FITTED and op.get("direction") else (None, None))
         steps.append({
             "index": i,

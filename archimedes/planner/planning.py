@@ -44,7 +44,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     """
     params = params or load_params()
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
-    ctl, rel, _ = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock)
+    ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock)
     with stage_of(clock)("plan"):
         if any(g.kind == "interlocked" for g in rel.groups):
             raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
@@ -52,7 +52,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
         locked = any(g.kind == "subassembly" for g in rel.groups)
         outcome = ctl.ladder() if not split and not locked else None
         if outcome is not None and outcome.sequence is not None:
-            return build_plan(asm, outcome, params, item_order(asm, rel), rel.contacts)
+            return build_plan(asm, outcome, params, item_order(asm, rel), modeler)
         if outcome is not None:
             reason = _reason(outcome)
         elif locked:
@@ -152,7 +152,7 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
         "index": len(steps), "operator": "join", "moving": list(move), "base": list(stay),
         "direction": approach, "orientation": join_orientation, "fixture": None, "weld": None,
         "subassembly": asm.name,
-        **dict(zip(("engagement_mm", "clearance_mm"), fit_of(asm, rel.contacts, move, stay, approach))),
+        **dict(zip(("engagement_mm", "clearance_mm"), fit_of(rel.oracle.modeler, move, stay, approach))),
         "explanation": [f"subassembly split: {reason}",
                         f"{{{', '.join(move)}}} comes off {{{', '.join(stay)}}} along {up}, so it "
                         f"joins along the reverse, with the base subassembly turned {up} up"],

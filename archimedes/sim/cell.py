@@ -35,13 +35,16 @@ from ..optional import pybullet, quiet_stdout
 from ..resources import data_dir
 from ..transforms import apply
 from ..viz.colors import part_color
-from .shapes import convex_pieces
+from .shapes import FitHole, convex_pieces
 
 S = 0.1                    # cm per mm
 G = 9810.0 * S             # gravity, cm/s^2
 NEWTON = 1e5               # g cm / s^2 per newton
 DT = 1.0 / 400.0           # physics step, s
 INERTIA_FLOOR = 2.0        # g mm^2, see Cell._inertia_floor
+ENGAGE_ABOVE_MM = 0.5      # a peg this close above its hole's mouth engages (a decomposed hull
+                           # may stand proud of the mesh by a tenth of a mm and touch first)
+MAX_PIECES = 128           # pybullet keeps a body's base and at most 127 links
 GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
 
 
@@ -79,7 +82,7 @@ class Fit:
     point: np.ndarray
     axis: np.ndarray
     clearance: float
-    hole_radius: float
+    hole_radius: float | None          # None: a fit of any profile (from the modeler's fit query)
     peg_span: tuple[float, float]      # each part's extent along the axis, design frame
     hole_span: tuple[float, float]
 
@@ -228,20 +231,40 @@ class Cell:
         return m
 
     def _fits(self) -> list[Fit]:
-        fits = []
+        """The designed fits: for each fitted step of the plan, the sliding fits (any
+        profile) of its moving parts in its base; then the round fits among the other
+        pairs' contacts (a pair placed, not inserted, may still pass a pin through)."""
+        fits, paired = [], set()
+        for s in self.comp.plan.steps:
+            if s.engagement_mm is None or not s.direction:
+                continue
+            way_out = tuple(0.0 - float(x) for x in s.direction)
+            for p in s.moving:
+                for q in s.base:
+                    if frozenset((p, q)) in paired:
+                        continue
+                    c = self.comp.modeler.fit(p, q, way_out)
+                    if c is not None:
+                        fits.append(self._fit(*((p, q) if c.role == "peg" else (q, p)), c, None))
+                        paired.add(frozenset((p, q)))
         names = self.asm.names
         for i, a in enumerate(names):
             for b in names[i + 1:]:
+                if frozenset((a, b)) in paired:
+                    continue
                 for c in self.comp.modeler.contacts(a, b):
                     if c.kind == "cylindrical":
                         peg, hole = (a, b) if c.role == "peg" else (b, a)
-                        axis = np.array(c.axis)
                         radius = float(c.radius) + (float(c.clearance) if c.role == "peg" else 0.0)
-                        span = {n: (float(h.min()), float(h.max()))
-                                for n in (peg, hole) for h in [self.asm.parts[n].design_vertices @ axis]}
-                        fits.append(Fit(peg, hole, np.array(c.point), axis, float(c.clearance), radius,
-                                        span[peg], span[hole]))
+                        fits.append(self._fit(peg, hole, c, radius))
         return fits
+
+    def _fit(self, peg: str, hole: str, c, radius: float | None) -> Fit:
+        axis = np.array(c.axis)
+        span = {n: (float(h.min()), float(h.max()))
+                for n in (peg, hole) for h in [self.asm.parts[n].design_vertices @ axis]}
+        return Fit(peg, hole, np.array(c.point), axis, float(c.clearance or 0.0), radius,
+                   span[peg], span[hole])
 
     def _build_parts(self):
         p = self.p
@@ -254,7 +277,9 @@ class Cell:
             part = self.asm.parts[name]
             props = comp.modeler.properties(name)
             com = np.array(props.center_of_mass, float)
-            holes = tuple((f.point, f.axis, f.hole_radius) for f in self.fits if f.hole == name)
+            holes = tuple(FitHole(tuple(f.point), tuple(f.axis), f.hole_radius,
+                                  None if f.hole_radius is not None else self.asm.parts[f.peg].solid)
+                          for f in self.fits if f.hole == name)
             lo, hi = part.bounds
             others = tuple(q.solid for q in self.asm.parts.values()
                            if q.name != name and np.all(q.bounds[0] <= hi) and np.all(q.bounds[1] >= lo))
@@ -282,6 +307,9 @@ class Cell:
         p = self.p
         if not pieces.hulls:
             raise SimError("a body has no convex piece with volume (the mesh is flat or degenerate)")
+        if len(pieces.hulls) > MAX_PIECES:
+            raise SimError(f"a body needs {len(pieces.hulls)} convex pieces, more than the {MAX_PIECES} "
+                           "that a pybullet body can have (it drops the rest without a word)")
         shapes = [self._call(p.createCollisionShape, p.GEOM_MESH, vertices=(h * S).tolist()) for h in pieces.hulls]
         vol = np.array([ConvexHull(h).volume for h in pieces.hulls])
         mass = mass_g * vol / vol.sum()           # mass 0: a fixed body
@@ -612,7 +640,7 @@ class Cell:
             # overlap along the axis of the two parts' extents at their current offset
             shift = axial if name == f.peg else -axial
             overlap = min(f.peg_span[1] + shift, f.hole_span[1]) - max(f.peg_span[0] + shift, f.hole_span[0])
-            if overlap < -0.05:
+            if overlap < -ENGAGE_ABOVE_MM:
                 continue
             tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
             if lateral > capture + f.clearance or tilt > max_tilt:
@@ -670,11 +698,15 @@ class Cell:
         import manifold3d as mf
 
         pa, pb = self.parts[a], self.parts[b]
+        hulls_b = [mf.Manifold.hull_points((hb + pb.com).tolist()) for hb in pb.hulls]
         out = []
         for i, ha in enumerate(pa.hulls):
             sa = mf.Manifold.hull_points((ha + pa.com).tolist())
-            for j, hb in enumerate(pb.hulls):
-                if (sa ^ mf.Manifold.hull_points((hb + pb.com).tolist())).volume() > 1e-6:
+            for j, sb in enumerate(hulls_b):
+                # more than a sliver in common: a real export's mating faces overlap a
+                # little (tessellation), and a seat must keep colliding
+                common = (sa ^ sb).volume()
+                if common > 1e-6 and common > 0.01 * min(sa.volume(), sb.volume()):
                     out.append((i, j))
         return out
 

@@ -253,12 +253,11 @@ class Runner:
 
         rng = np.random.default_rng(zlib.crc32(f"camera:{part}".encode()))
         nominal = self.cell.parts[part].tray
-        feats = fit.nominal + fit.origin
-        pts = np.c_[feats, np.zeros(len(feats))]
+        pts = fit.design_points
         got = apply(self.cell.design_frame_of(part), pts)[:, :2]
         centre = apply(nominal, pts)[:, :2].mean(axis=0)
         q = got - centre + rng.normal(0.0, noise_mm, got.shape)
-        self.log("camera", part=part, features=len(feats))
+        self.log("camera", part=part, features=len(pts))
         return q.reshape(-1)
 
     def invert(self, up):
@@ -321,7 +320,7 @@ def run_sim_program(prog: SimProgram, runner: Runner) -> None:
             runner.move_to(_above(at, a["clear"]), straight=False)
             if op == "GUARDED":
                 runner.move_to(_above(at, a["search"]))
-                runner.guarded(at, a["force"], named(a["part"]))
+                runner.guarded(at, a["force"], named(a["part"]), a["speed"])
             else:
                 runner.move_to(at)
             runner.release()

@@ -10,7 +10,7 @@ One command a line, ``#`` comments; lengths in mm, angles in degrees, cell frame
     TOOL tool AT loc            DROP_TOOL tool AT loc
     LOCATE part FIT fit CORRECTS loc
     PICK part AT loc CLEAR c    PLACE part AT loc CLEAR c
-    GUARDED part AT loc CLEAR c FORCE f FROM s  (searching from s mm above)
+    GUARDED part AT loc CLEAR c FORCE f FROM s SPEED v  (searching from s mm above at v mm/s)
     WELD weld SPOT n AT loc     INVERT UP x y z AT loc
     END name
 """
@@ -38,13 +38,13 @@ GRAMMAR = {
     "PICK": rf"PICK (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM})",
     "PLACE": rf"PLACE (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM})",
     "GUARDED": rf"GUARDED (?P<part>{NAME}) AT (?P<loc>{NAME}) CLEAR (?P<clear>{NUM}) FORCE (?P<force>{NUM}) "
-                rf"FROM (?P<search>{NUM})",
+                rf"FROM (?P<search>{NUM}) SPEED (?P<speed>{NUM})",
     "WELD": rf"WELD (?P<weld>{NAME}) SPOT (?P<n>\d+) AT (?P<loc>{NAME})",
     "INVERT": rf"INVERT UP (?P<x>{NUM}) (?P<y>{NUM}) (?P<z>{NUM}) AT (?P<loc>{NAME})",
     "END": rf"END (?P<name>{NAME})",
 }
 PATTERNS = {k: re.compile(rf"^{v}$") for k, v in GRAMMAR.items()}
-NUMERIC = {"x", "y", "z", "yaw", "clear", "force", "search", "ox", "oy"}
+NUMERIC = {"x", "y", "z", "yaw", "clear", "force", "search", "speed", "ox", "oy"}
 
 
 @dataclass(frozen=True)

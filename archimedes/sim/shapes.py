@@ -24,6 +24,18 @@ from ..optional import pybullet, quiet_stdout
 
 
 @dataclass(frozen=True)
+class FitHole:
+    """A hole of a designed fit, which the simulation makes a joint (so it is filled):
+    a round one about ``axis`` through ``point`` of ``radius``, or one of any profile
+    that its fit's ``partner`` (the other part's solid, design frame) reaches into."""
+
+    point: tuple
+    axis: tuple
+    radius: float | None = None
+    partner: object = None
+
+
+@dataclass(frozen=True)
 class Pieces:
     """Convex pieces (each a vertex array, body frame, mm) and how they were made. A
     piece that spans no volume (flat, or a sliver: what a decomposition leaves of a thin
@@ -50,7 +62,7 @@ def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, s
     """Decompose a closed mesh (design frame) into convex pieces about ``center``.
 
     Holes are filled where that changes no contact: a hole of one of ``fit_holes`` (the
-    part's designed fits, as (point, axis, radius)), because the simulation models a
+    part's designed fits, :class:`FitHole`), because the simulation models a
     fit as a joint (see :mod:`archimedes.sim.cell`) and a peg never collides with its
     hole; and a hole that none of ``others`` (the other parts' solids) reaches into in
     the design. A hole something passes through loosely is kept, exactly.
@@ -66,7 +78,9 @@ def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, s
     hull = mesh.convex_hull
     if hull.volume - abs(mesh.volume) <= 1e-6 * max(hull.volume, 1e-12):
         return Pieces((np.asarray(hull.vertices) - center,), "convex")
-    for axis in range(3):
+    # slab across the axis of the part's fits first: along it their holes are holes
+    axes = sorted(range(3), key=lambda k: -max((abs(h.axis[k]) for h in fit_holes), default=0.0))
+    for axis in axes:
         pieces = _prism_stack(mesh, solid, axis, fit_holes, others)
         if pieces is not None:
             return Pieces(tuple(p - center for p in pieces), "prisms")
@@ -78,7 +92,12 @@ def _prism_stack(mesh, solid, axis: int, fit_holes, others) -> list[np.ndarray] 
     n = mesh.face_normals[:, axis]
     if not np.all((np.abs(n) < 1e-6) | (np.abs(n) > 1 - 1e-6)):
         return None
-    levels = np.unique(np.round(mesh.vertices[:, axis], 6))
+    # the cross-section changes only where a face lies across the axis: slab between those
+    # levels (a wall split into many bands by the export adds no level)
+    across = np.abs(n) > 1 - 1e-6
+    levels = np.unique(np.round(np.concatenate([mesh.vertices[np.unique(mesh.faces[across])][:, axis],
+                                                mesh.vertices[:, axis].min(keepdims=True),
+                                                mesh.vertices[:, axis].max(keepdims=True)]), 6))
     # turn the axis onto z so that manifold3d slices across it
     perm = {0: (1, 2, 0), 1: (2, 0, 1), 2: (0, 1, 2)}[axis]
     back = np.argsort(perm)
@@ -132,24 +151,32 @@ def _fillable(ring: np.ndarray, lo: float, hi: float, turn, back, fit_holes, oth
         return False
     plug = mf.Manifold.extrude(mf.CrossSection([ring[::-1].tolist()]), float(hi - lo)).translate((0, 0, float(lo)))
     plug = plug.transform(np.linalg.inv(turn)[:3, :].tolist())
+    if any(h.partner is not None and (plug ^ h.partner).volume() > 1e-6 for h in fit_holes):
+        return True                                    # the partner of a fit reaches in
     return all((plug ^ other).volume() <= 1e-6 for other in others)
 
 
 def _is_fit_hole(ring: np.ndarray, level: float, back, fit_holes) -> bool:
     centre = np.r_[ring.mean(axis=0), level][back]
     radius = float(np.linalg.norm(ring - ring.mean(axis=0), axis=1).mean())
-    for point, axis, r in fit_holes:
-        rel = centre - np.asarray(point, float)
-        a = np.asarray(axis, float)
-        if np.linalg.norm(rel - (rel @ a) * a) < 0.05 and abs(radius - r) < 0.1:
+    for h in fit_holes:
+        if h.radius is None:
+            continue
+        rel = centre - np.asarray(h.point, float)
+        a = np.asarray(h.axis, float)
+        if np.linalg.norm(rel - (rel @ a) * a) < 0.05 and abs(radius - h.radius) < 0.1:
             return True
     return False
 
 
-def convex_polygons(polygons: list[np.ndarray]) -> list[np.ndarray]:
+CONVEX_TOL = 0.01   # mm a piece's outline may dip inside its hull (a real export's facets)
+
+
+def convex_polygons(polygons: list[np.ndarray], tol: float = CONVEX_TOL) -> list[np.ndarray]:
     """Split a region (CCW outlines and CW holes) into convex polygons: manifold3d's
     triangulation, then Hertel-Mehlhorn (drop each diagonal whose removal keeps both
-    neighbours convex). At most four times the optimal number of pieces."""
+    neighbours convex, to within ``tol`` mm). At most four times the optimal number of
+    pieces; each piece's hull adds at most ``tol`` to the region."""
     import manifold3d as mf
 
     polygons = [_drop_collinear(p) for p in polygons]
@@ -165,7 +192,7 @@ def convex_polygons(polygons: list[np.ndarray]) -> list[np.ndarray]:
         if ka is None or kb is None or ka == kb:
             continue
         merged = _merge(polys[ka], polys[kb], a, b)
-        if not _convex(points[merged]):
+        if not _convex(points[merged], tol):
             continue
         del polys[kb]
         polys[ka] = merged
@@ -195,11 +222,26 @@ def _merge(p: list[int], q: list[int], a: int, b: int) -> list[int]:
     return p + q[1:-1]
 
 
-def _convex(ring: np.ndarray) -> bool:
+def _convex(ring: np.ndarray, tol: float = 0.0) -> bool:
+    """Whether ``ring`` (CCW) is convex, or no vertex lies more than ``tol`` inside the
+    hull of the others (its chord past each reflex vertex)."""
     d = np.roll(ring, -1, axis=0) - ring
     cross = d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0]
     scale = np.linalg.norm(d, axis=1) * np.linalg.norm(np.roll(d, -1, axis=0), axis=1)
-    return bool(np.all(cross >= -1e-7 * scale))
+    if np.all(cross >= -1e-7 * scale):
+        return True
+    if tol <= 0:
+        return False
+    from scipy.spatial import ConvexHull
+
+    try:
+        hull = ring[ConvexHull(ring).vertices]
+    except Exception:                      # degenerate (collinear) ring
+        return False
+    e = np.roll(hull, -1, axis=0) - hull
+    inward = np.c_[-e[:, 1], e[:, 0]] / np.maximum(np.linalg.norm(e, axis=1), 1e-300)[:, None]
+    depth = np.min(np.einsum("kij,ij->ki", ring[:, None, :] - hull[None], inward), axis=1)
+    return bool(np.max(depth) <= tol)
 
 
 def _vhacd(mesh, work_dir) -> list[np.ndarray]:

@@ -1,0 +1,234 @@
+"""Sliding fits of any profile, from the geometry: is a part guided along a direction
+inside (or around) another, how far, and with what lateral gap.
+
+A part A *fits* B along its removal direction ``d`` when A leaves B along ``d`` but,
+shifted sideways by the fit's lateral limit ``s`` both ways along some line across
+``d``, it would run into B: it is guided, in a hole or in a slot (a slot open on one end
+still guides). Its **engagement** is how far it travels out along ``d`` before it is
+free of B, that is before it can move sideways by ``s`` in every direction; its
+**clearance** is the lateral gap between the facing walls that guide it (per side;
+negative where they overlap).
+
+Both come from height fields rather than from recognising a shape, so a round pin, a
+rectangular peg, a keyed plug or a cap over a post are treated alike:
+
+* Along ``d``, A's *lower envelope* (its lowest point on each line parallel to ``d``)
+  and B's *upper envelope* are rasterised on one grid across ``d``. A leaves B along
+  ``d`` exactly when no line has B above A.
+* A copy of A shifted by ``s * u`` and brought down along ``-d`` from far away first
+  meets B at the offset ``max(top_B(q) - bottom_A(q - s u))`` over the grid: that is the
+  last offset at which A, shifted, still collides. A is guided when that offset exceeds
+  the least engagement for both senses of one of four lines across ``d`` (45 degrees
+  apart); the engagement is its largest value over the eight senses.
+* Tessellated mating faces overlap by slivers a few micrometres deep; A is first eroded
+  by the overlap tolerance so that they do not read as material above it.
+* The clearance is measured along the normals of A's walls across ``d`` to B's walls.
+
+The grid's pitch bounds the error of the engagement on sloped faces (a chamfer); on
+faces across ``d`` (the usual seat and rim) the answer is exact to rounding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..transforms import basis
+from .geometry import face_normals, ray_hits, shrink, triangles
+
+_BLOCK = 1 << 22          # pixel candidates rasterised per numpy block
+# barycentric weights of the sample points on a face: its centre, and towards each corner
+# and each edge's middle
+_WEIGHTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.7, 0.15, 0.15], [0.15, 0.7, 0.15], [0.15, 0.15, 0.7],
+                     [0.45, 0.45, 0.1], [0.1, 0.45, 0.45], [0.45, 0.1, 0.45]])
+MAX_CELLS = 4_000_000     # grid cells per envelope; a coarser pitch is used above it
+
+
+@dataclass(frozen=True)
+class FitLimits:
+    """What counts as a fit (``knowledge_base/tolerances.yaml``)."""
+
+    lateral_mm: float          # the fit's lateral limit s at least ...
+    lateral_fraction: float    # ... or this fraction of A's width across d
+    min_engagement_mm: float   # shallower guidance is a seat, not an insertion
+    pitch_mm: float            # grid pitch of the height fields (finest)
+    overlap_mm: float          # tessellation overlaps up to this deep are not material
+
+
+@dataclass(frozen=True)
+class SlidingFit:
+    engagement: float          # mm travelled out along d before A is free of B
+    point: tuple               # design frame: the centre of A's guided section, at its lowest
+    clearance: float | None    # mm per side between the guiding walls (None: not measured)
+    role: str                  # "peg": A inside B; "hole": A around B
+    lateral: float             # the lateral limit s used (mm)
+
+
+def _frame(d):
+    u, w = basis(d)
+    return np.stack([u, w, np.asarray(d, float)], axis=1)            # columns u, w, d
+
+
+def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int, int],
+             upper: bool) -> np.ndarray:
+    """The upper (``max z``) or lower (``min z``) envelope of the closed mesh ``tris :
+    (m, 3, 3)`` given in grid coordinates (x, y across, z along), sampled at the pixel
+    centres ``(x0 + (i + 0.5) h, y0 + (j + 0.5) h)``; ``-inf`` / ``inf`` where the solid
+    does not cover a centre. ``(nx, ny)``.
+
+    On a closed mesh the top of a line is on a face that looks up (the bottom on one that
+    looks down), so only those are rasterised: row by row, each triangle's span on the
+    row's centre line, then the pixels in the span, with z from the face's plane."""
+    nx_, ny_ = shape
+    out = np.full(nx_ * ny_, -np.inf if upper else np.inf)
+    p = tris[:, :, :2]
+    area2 = ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+             - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    tris = tris[(area2 > 1e-12) if upper else (area2 < -1e-12)]     # faces looking up (down)
+    if len(tris) == 0:
+        return out.reshape(shape)
+    # the plane of each face: z = a x + b y + c
+    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    n = np.cross(e1, e2)
+    a, b = -n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]
+    c = tris[:, 0, 2] - a * tris[:, 0, 0] - b * tris[:, 0, 1]
+    y = tris[:, :, 1]
+    j_lo = np.maximum(np.ceil((y.min(axis=1) - y0) / h - 0.5), 0).astype(np.int64)
+    j_hi = np.minimum(np.floor((y.max(axis=1) - y0) / h - 0.5), ny_ - 1).astype(np.int64)
+    rows = np.maximum(j_hi - j_lo + 1, 0)
+    reduce = np.maximum.at if upper else np.minimum.at
+    start = 0
+    while start < len(tris):
+        csum = np.cumsum(rows[start:])
+        stop = start + max(1, int(np.searchsorted(csum, _BLOCK // 8, side="right")))
+        sl = np.arange(start, stop)
+        start = stop
+        cnt = rows[sl]
+        owner = np.repeat(sl, cnt)
+        j = j_lo[owner] + np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        yc = y0 + (j + 0.5) * h
+        # the triangle's span on the line y = yc: where its edges cross it
+        t = tris[owner]
+        xs = []
+        for k in range(3):
+            pk, qk = t[:, k], t[:, (k + 1) % 3]
+            dy = qk[:, 1] - pk[:, 1]
+            crosses = (np.minimum(pk[:, 1], qk[:, 1]) <= yc) & (np.maximum(pk[:, 1], qk[:, 1]) >= yc) & (dy != 0)
+            x = pk[:, 0] + (yc - pk[:, 1]) * (qk[:, 0] - pk[:, 0]) / np.where(dy != 0, dy, 1.0)
+            xs.append(np.where(crosses, x, np.nan))
+        xs = np.stack(xs, axis=1)
+        spans = np.isfinite(xs).any(axis=1)
+        xmin = np.where(spans, np.nanmin(np.where(spans[:, None], xs, 0.0), axis=1), 1.0)
+        xmax = np.where(spans, np.nanmax(np.where(spans[:, None], xs, 0.0), axis=1), 0.0)
+        i_lo = np.maximum(np.ceil((xmin - x0) / h - 0.5), 0).astype(np.int64)
+        i_hi = np.minimum(np.floor((xmax - x0) / h - 0.5), nx_ - 1).astype(np.int64)
+        width = np.maximum(i_hi - i_lo + 1, 0)
+        row = np.repeat(np.arange(len(width)), width)
+        i = i_lo[row] + np.arange(int(width.sum())) - np.repeat(np.cumsum(width) - width, width)
+        f = owner[row]
+        z = a[f] * (x0 + (i + 0.5) * h) + b[f] * yc[row] + c[f]
+        reduce(out, i * ny_ + j[row], z)
+    return out.reshape(shape)
+
+
+def _shifted_exit(top_b: np.ndarray, bottom_a: np.ndarray, di: int, dj: int) -> float:
+    """``max(top_b[q] - bottom_a[q - (di, dj)])`` over cells where both exist."""
+    nx_, ny_ = top_b.shape
+    bi = slice(max(di, 0), nx_ + min(di, 0))
+    bj = slice(max(dj, 0), ny_ + min(dj, 0))
+    ai = slice(max(-di, 0), nx_ + min(-di, 0))
+    aj = slice(max(-dj, 0), ny_ + min(-dj, 0))
+    diff = top_b[bi, bj] - bottom_a[ai, aj]
+    diff = diff[np.isfinite(diff)]
+    return float(diff.max()) if len(diff) else -np.inf
+
+
+def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit | None:
+    """A's sliding fit in B along A's removal direction ``d`` (see the module docstring),
+    or ``None``: A does not leave B along ``d``, or it is not guided for at least
+    ``limits.min_engagement_mm``. ``gap`` is the contact tolerance (surfaces closer than
+    it touch): it is the slack allowed in the removability test."""
+    frame = _frame(d)
+    pa, pb = np.asarray(va, float) @ frame, np.asarray(vb, float) @ frame
+    pa_in = shrink(pa, fa, limits.overlap_mm) if limits.overlap_mm > 0 else pa
+    width = float(np.min(np.ptp(pa[:, :2], axis=0)))
+    s = max(limits.lateral_mm, limits.lateral_fraction * width)
+    lo = pa[:, :2].min(axis=0) - s - limits.pitch_mm
+    hi = pa[:, :2].max(axis=0) + s + limits.pitch_mm
+    blo, bhi = pb[:, :2].min(axis=0), pb[:, :2].max(axis=0)
+    if np.any(np.maximum(lo, blo) > np.minimum(hi, bhi)):
+        return None                                   # B is nowhere across A's shadow
+    h = max(limits.pitch_mm, float(np.sqrt(np.prod(hi - lo) / MAX_CELLS)), s / 64)
+    shape = tuple(int(x) for x in np.ceil((hi - lo) / h))
+    ta, tb = triangles(pa, fa), triangles(pb, fb)
+    bottom_a = envelope(triangles(pa_in, fa), lo[0], lo[1], h, shape, upper=False)
+    top_b = envelope(tb, lo[0], lo[1], h, shape, upper=True)
+    if _shifted_exit(top_b, bottom_a, 0, 0) > gap:
+        return None                                   # B lies above A somewhere: not removable
+    k = int(np.ceil(s / h))
+    kd = int(np.ceil(s / h / np.sqrt(2)))
+    lines = [((k, 0), (-k, 0)), ((0, k), (0, -k)), ((kd, kd), (-kd, -kd)), ((kd, -kd), (-kd, kd))]
+    exits = [[_shifted_exit(top_b, bottom_a, i, j) for i, j in line] for line in lines]
+    if not any(min(pair) >= limits.min_engagement_mm for pair in exits):
+        return None                                   # free sideways both ways on every line
+    # the erosion raised A's bottom by the overlap tolerance: give it back
+    engagement = max(max(pair) for pair in exits) + limits.overlap_mm
+    # the guided band along d: from A's bottom up to where it is free
+    z_lo = float(pa[:, 2].min())
+    z_hi = z_lo + engagement
+    role = _role(pa, pb, z_lo, z_hi)
+    clearance = _wall_gap(ta, tb, z_lo, z_hi, s)
+    band = pa[pa[:, 2] <= z_hi + 1e-9]
+    centre = np.r_[0.5 * (band[:, :2].min(axis=0) + band[:, :2].max(axis=0)), z_lo] @ frame.T
+    return SlidingFit(round(engagement, 4) + 0.0, tuple(float(x) for x in np.round(centre, 6) + 0.0),
+                      None if clearance is None else round(clearance, 4) + 0.0, role, round(s, 4))
+
+
+def _role(pa, pb, z_lo, z_hi) -> str:
+    """``"peg"`` when A's extent across ``d`` inside the guided band is within B's there,
+    ``"hole"`` when it surrounds B's (a cap over a post, a ring over a boss)."""
+    band_a = pa[(pa[:, 2] >= z_lo - 1e-6) & (pa[:, 2] <= z_hi + 1e-6), :2]
+    band_b = pb[(pb[:, 2] >= z_lo - 1e-6) & (pb[:, 2] <= z_hi + 1e-6), :2]
+    if len(band_a) == 0 or len(band_b) == 0:
+        return "peg"
+    span_a = float(np.prod(np.ptp(band_a, axis=0)))
+    span_b = float(np.prod(np.ptp(band_b, axis=0)))
+    return "peg" if span_a <= span_b else "hole"
+
+
+def _wall_gap(ta, tb, z_lo, z_hi, reach, samples: int = 600) -> float | None:
+    """The median gap (mm, negative where the walls overlap) from A's walls across ``d``
+    in the band ``[z_lo, z_hi]``, along their outward normals, to B's walls that face
+    them within ``reach``. ``None`` when no wall faces another."""
+    na, nb = face_normals(ta), face_normals(tb)
+    # points on A's walls inside the band: a few per face (a wall face may be far longer
+    # than the band), away from the face's edges
+    wall = np.flatnonzero((np.abs(na[:, 2]) < 0.3) & (ta[:, :, 2].max(axis=1) > z_lo)
+                          & (ta[:, :, 2].min(axis=1) < z_hi))
+    if len(wall) == 0:
+        return None
+    pts = np.einsum("sk,mkj->msj", _WEIGHTS, ta[wall])                 # (m, s, 3)
+    inside = (pts[:, :, 2] > z_lo) & (pts[:, :, 2] < z_hi)
+    face, sample = np.nonzero(inside)
+    if len(face) == 0:
+        return None
+    keep = np.arange(len(face))[:: max(1, len(face) // samples)]        # deterministic thinning
+    origins, normals = pts[face[keep], sample[keep]], na[wall][face[keep]]
+    lo, hi = origins.min(axis=0) - reach, origins.max(axis=0) + reach
+    lo[2], hi[2] = z_lo, z_hi
+    near_b = (np.abs(nb[:, 2]) < 0.3) & np.all(tb.max(axis=1) >= lo, axis=1) & np.all(tb.min(axis=1) <= hi, axis=1)
+    jdx = np.flatnonzero(near_b)
+    if len(jdx) == 0:
+        return None
+    ray, tri, t = ray_hits(origins, normals, tb[jdx])
+    facing = (np.abs(t) <= reach) & (np.einsum("ij,ij->i", normals[ray], nb[jdx][tri]) < -0.5)
+    ray, t = ray[facing], t[facing]
+    if len(t) == 0:
+        return None
+    # each ray's nearest facing wall (by |t|)
+    order = np.lexsort((np.abs(t), ray))
+    ray, t = ray[order], t[order]
+    first = np.ones(len(ray), bool)
+    first[1:] = ray[1:] != ray[:-1]
+    return float(np.median(t[first]))
