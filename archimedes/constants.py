@@ -51,6 +51,7 @@ class ModelTolerances:
     """``knowledge_base/tolerances.yaml``: how real CAD exports are read."""
 
     merge_fraction: float      # of the bounding-box diagonal
+    max_fill_fraction: float   # of the surface a hole filling may add
     gap: float                 # mm: faces this close touch
     overlap_depth: float       # mm: a thinner common volume is tessellation
     overlap_fraction: float    # of the smaller part's volume
@@ -63,6 +64,7 @@ class ModelTolerances:
 # (section, key, field, lowest, highest)
 _MODEL_KEYS = [
     ("mesh", "merge_fraction", "merge_fraction", 1e-9, 1e-3),
+    ("mesh", "max_fill_fraction", "max_fill_fraction", 0.0, 0.5),
     ("contact", "gap_mm", "gap", 1e-4, 2.0),
     ("interference", "overlap_depth_mm", "overlap_depth", 0.0, 1.0),
     ("interference", "overlap_fraction", "overlap_fraction", 0.0, 0.1),

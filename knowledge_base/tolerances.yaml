@@ -2,6 +2,7 @@
 # See the README's "Real CAD" section for what each one changes and how it was measured.
 mesh:
   merge_fraction: 1.0e-6     # vertices closer than this fraction of the model's diagonal are one
+  max_fill_fraction: 0.1     # a hole is filled only if that adds at most this fraction of the surface
 contact:
   gap_mm: 0.1                # faces closer than this touch: a part hovering 0.05 mm above another rests on it
 interference:

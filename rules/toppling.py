@@ -9,14 +9,18 @@ class Toppling(RuleSet):
     @Rule(Param(section="toppling", key="method", value="ratio"),
           Param(section="toppling", key="ratio_threshold", value=MATCH.limit),
           Column(step=MATCH.s, top=MATCH.p, parts=MATCH.parts, height=MATCH.h, diameter=MATCH.d),
-          TEST(lambda h, d, limit: d > 0 and h / d > limit), salience=20)
+          TEST(lambda h, d, limit: d <= 0 or h / d > limit), salience=20)
     def toppling_ratio(self, s, p, parts, h, d, limit):
         """A free-standing column topples when its height exceeds ``toppling.ratio_threshold``
         times the diameter of its footprint: the paper's height-to-diameter rule, "crude
-        but effective" for the stronglink's disks and pins (§IV)."""
-        self.record(Infeasible(step=s, kind="toppling", part=p, reason=(
-            f"{' on '.join(parts)} would stand free, {h:.3g} mm high on a {d:.3g} mm footprint: "
-            f"height/diameter {h / d:.2f} exceeds {limit}")))
+        but effective" for the stronglink's disks and pins (§IV). A column that stands on
+        a point or a line (a round end, an edge) has no footprint at all."""
+        if d <= 0:
+            why = f"{' on '.join(parts)} would stand free, {h:.3g} mm high on a point or a line (no footprint area)"
+        else:
+            why = (f"{' on '.join(parts)} would stand free, {h:.3g} mm high on a {d:.3g} mm footprint: "
+                   f"height/diameter {h / d:.2f} exceeds {limit}")
+        self.record(Infeasible(step=s, kind="toppling", part=p, reason=why))
 
     @Rule(Param(section="toppling", key="method", value="com"),
           Param(section="toppling", key="min_tip_angle_deg", value=MATCH.limit),

@@ -11,7 +11,8 @@ from archimedes.model import Assembly, library_names, load_assembly
 from archimedes.model.categories import infer_category, shape_summary
 from archimedes.modeler.manifold_modeler import mass_properties
 
-LIBRARY = ["bracket", "chain_links", "gearbox", "pattern_wheel", "plug_socket", "tall_stack", "two_handed"]
+LIBRARY = ["automate_00014", "automate_00077", "automate_00255", "automate_00437", "bracket", "chain_links",
+           "factory_rect", "factory_round", "gearbox", "pattern_wheel", "plug_socket", "tall_stack", "two_handed"]
 
 
 def test_library_lists_every_bundled_entry():
@@ -168,14 +169,14 @@ def test_a_mesh_with_a_small_hole_is_repaired_and_reported(tmp_path, write, run_
     p = write("a.yaml", "units: mm\nparts:\n  - {name: a, mesh: open.stl}\n")
     code, out, err = run_cli("check", p)
     assert code == 0, err
-    assert "not watertight; repaired by trimesh" in out
+    assert "mesh repaired:" in out and "closed 3 open edges in 1 boundary loop" in out
 
 
 def test_an_unrepairable_open_mesh_fails(tmp_path, write, run_cli):
     sheet = trimesh.Trimesh([[0, 0, 0], [10, 0, 0], [0, 10, 0], [10, 10, 0.5]], [[0, 1, 2], [1, 3, 2]])
     sheet.export(tmp_path / "sheet.stl")
     p = write("a.yaml", "units: mm\nparts:\n  - {name: a, mesh: sheet.stl}\n")
-    _fails(run_cli, p, "part 'a'", "sheet.stl", "not watertight")
+    _fails(run_cli, p, "part 'a'", "sheet.stl", "not a closed solid", "4 open edges", "a sheet or a shell")
 
 
 def test_interpenetrating_parts_name_the_pair_and_the_volume(write, run_cli):

@@ -197,19 +197,29 @@ def test_simulate_names_a_missing_run(run_cli, tmp_path):
 # --- pieces, the V+ subset -----------------------------------------------------------
 
 def test_convex_pieces_of_a_region_with_holes_cover_it_exactly():
+    from scipy.spatial import ConvexHull
+
+    from archimedes.sim.shapes import CONVEX_TOL
+
     t = np.linspace(0, 2 * np.pi, 48, endpoint=False)
     outer = np.c_[np.cos(t), np.sin(t)] * 15
     holes = [(np.c_[np.cos(-t), np.sin(-t)] * 0.76 + c) for c in ([9, 0], [0, 9], [-9, 0], [0, -9])]
-    pieces = convex_polygons([outer] + holes)
 
     def area(r):
         return 0.5 * float(np.dot(r[:, 0], np.roll(r[:, 1], -1)) - np.dot(np.roll(r[:, 0], -1), r[:, 1]))
 
-    assert sum(area(p) for p in pieces) == pytest.approx(area(outer) + sum(area(h) for h in holes), rel=1e-12)
-    for p in pieces:                  # every piece convex and counter-clockwise
+    exact = convex_polygons([outer] + holes, tol=0.0)
+    near = convex_polygons([outer] + holes)
+    for pieces in (exact, near):      # a partition of the region, whatever the tolerance
+        assert sum(area(p) for p in pieces) == pytest.approx(area(outer) + sum(area(h) for h in holes), rel=1e-12)
+        assert len(pieces) < 4 * 48 * 2
+    for p in exact:                   # every piece convex and counter-clockwise
         d = np.roll(p, -1, axis=0) - p
         assert np.all(d[:, 0] * np.roll(d, -1, axis=0)[:, 1] - d[:, 1] * np.roll(d, -1, axis=0)[:, 0] > -1e-9)
-    assert len(pieces) < 4 * 48 * 2
+    for p in near:                    # each hull adds at most CONVEX_TOL across its outline
+        hull = ConvexHull(p)
+        assert hull.volume - area(p) <= CONVEX_TOL * hull.area + 1e-12
+    assert len(near) <= len(exact)
 
 
 def test_vplus_expressions_and_arrays():

@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import InputError
 from ..fileio import atomic_write
 from ..model.categories import known_categories
+from ..model.grasping import top_point
 from ..planner.plan import Plan
 from ..transforms import apply
 from .grasp import plan_grasp
@@ -115,10 +116,7 @@ class Compilation:
         return self.frame(self.up[p], station, tuple(q for q in self.asm.names if self.part_sub.get(q) == sub))
 
     def _top(self, p, frame) -> np.ndarray:
-        v = apply(frame, self.asm.parts[p].design_vertices)
-        top = v[:, 2].max()
-        xy = v[v[:, 2] >= top - 1e-6][:, :2].mean(axis=0)
-        return np.array([xy[0], xy[1], top])
+        return top_point(apply(frame, self.asm.parts[p].design_vertices))
 
     def _place(self, p) -> np.ndarray:
         return self._top(p, self.part_frame(p))
@@ -245,13 +243,22 @@ class Compilation:
         """How far above its seat a part's approach starts: ``CLEAR``; more when the part
         is guided for longer than that on its way in (its engagement, plus the cell's
         approach margin), so that it arrives above its mate rather than inside it; and
-        more when a part already placed under its footprint stands taller (a spacer onto
-        a long rod must come in above the rod's top, or it sweeps the rod over)."""
+        more when a part already placed, or a fixture, under its footprint stands taller
+        (a spacer onto a long rod must come in above the rod's top, or it sweeps the rod
+        over; a part into its cradle must come in above the cradle's rim)."""
         lo, hi = self._extents(self.part_frame(p))
         i = self.order.index(p)
         reach_lo, reach_hi = lo[i, :2] - 1.0, hi[i, :2] + 1.0
         under = np.all(lo[:i, :2] <= reach_hi, axis=1) & np.all(hi[:i, :2] >= reach_lo, axis=1)
         top = float(hi[:i, 2][under].max()) if under.any() else -np.inf
+        # and the fixtures at the station (a cradle stands half as tall as its part)
+        for fx in self.plan.fixtures:
+            if fx.vertices is None:
+                continue
+            v = apply(self.frame(fx.up), fx.vertices)
+            near = np.all(v[:, :2] >= reach_lo, axis=1) & np.all(v[:, :2] <= reach_hi, axis=1)
+            if near.any():
+                top = max(top, float(v[near, 2].max()))
         guided = (engagement or 0.0) + self.cell.insertion["approach_margin_mm"]
         return round(max(CLEAR, guided, top - float(lo[i, 2]) + 5.0), 1)
 

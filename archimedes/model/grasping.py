@@ -9,6 +9,21 @@ import numpy as np
 from ..transforms import rotation_between
 
 
+TOP_BAND_MM = 0.05   # the vertices this close to a part's highest point make its top
+
+
+def top_point(vertices: np.ndarray) -> np.ndarray:
+    """Where a part is taken and set down: the centre (across) of its top, at its
+    highest point, for ``vertices`` in a frame with z up. The top is every vertex within
+    ``TOP_BAND_MM`` of the highest, so that a real export's slightly uneven top face,
+    or a part tilted by a hundredth of a degree in the tray, gives the same point."""
+    v = np.asarray(vertices, float)
+    top = float(v[:, 2].max())
+    band = v[v[:, 2] >= top - TOP_BAND_MM][:, :2]
+    xy = 0.5 * (band.min(axis=0) + band.max(axis=0))
+    return np.array([xy[0], xy[1], top])
+
+
 def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
     """``(tool, width or area, grip depth)`` for the grasps the part's top allows, with
     ``up`` (design frame) up: the gripper's jaws across a band of the top, the vacuum

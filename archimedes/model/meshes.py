@@ -54,8 +54,9 @@ def clean_solid(mesh, where: str, warnings: list[str]):
     from .repair import solidify
 
     trimesh = _trimesh()
+    limits = model_tolerances()
     v, f = solidify(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), where, warnings,
-                    model_tolerances().merge_fraction)
+                    limits.merge_fraction, limits.max_fill_fraction)
     mesh = trimesh.Trimesh(vertices=v, faces=f, process=False)
     if mesh.volume < 0:
         mesh.invert()

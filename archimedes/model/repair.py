@@ -9,7 +9,9 @@ Real CAD exports are rarely closed the way a mesh library checks it. In order:
    subdivided wall against an unsubdivided cap) leaves that edge open although the
    surface has no gap. The neighbour is split at the vertex.
 3. **Fill holes** that are really open: with pymeshfix when it is installed (the
-   ``repair`` extra; it is AGPL-licensed), else with trimesh's hole filler.
+   ``repair`` extra; it is AGPL-licensed), else with trimesh's hole filler; but only
+   while what is filled in is a small part of the surface (``max_fill_fraction``): an
+   open sheet or a shell missing a face is not a solid with a hole.
 
 A mesh is a solid when manifold3d builds a valid manifold from it. Every step that
 changes the mesh is reported as a warning; a mesh that stays open is refused with its
@@ -138,15 +140,23 @@ def _fill_holes(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, s
     return np.asarray(v2, float), np.asarray(f2, np.int64), "pymeshfix"
 
 
-def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: float) -> tuple[np.ndarray, np.ndarray]:
+def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: float,
+             max_fill_fraction: float) -> tuple[np.ndarray, np.ndarray]:
     """The mesh made a solid by the steps in the module docstring, or an ``InputError``
-    that names ``where``, the open edges and where they are."""
+    that names ``where``, the open edges and where they are. Holes are filled only while
+    the filling adds at most ``max_fill_fraction`` of the surface."""
     from .csg import arrays_to_manifold
 
     v = np.asarray(vertices, float)
     f = np.asarray(faces, np.int64)
     if len(f) == 0:
         raise InputError("mesh has no triangles", where)
+    bad = ~np.all(np.isfinite(v), axis=1)
+    if bad.any():
+        raise InputError(f"mesh has {int(bad.sum())} vertices whose coordinates are not finite "
+                         "numbers (NaN or infinity)", where)
+    if f.min() < 0 or f.max() >= len(v):
+        raise InputError("mesh has triangles that name vertices it does not have", where)
     diag = float(np.linalg.norm(np.ptp(v, axis=0)))
     tolerance = max(merge_fraction * diag, 1e-9)
     v, f = merge_close(v, f, tolerance)
@@ -160,14 +170,21 @@ def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: f
             done.append(f"split {added} T-junction{'s' if added != 1 else ''}")
     if len(open_edges(f)):
         before = describe_openings(v, f)
-        n_before = len(f)
+        n_before, area = len(f), _area(v, f)
         v2, f2, tool = _fill_holes(v, f)
-        if len(f2) and not len(open_edges(f2)) and _solid(v2, f2):
-            done.append(f"{tool} closed {before} ({len(f2) - n_before:+d} triangles)")
-            v, f = v2, f2
-        else:
+        closed = len(f2) and not len(open_edges(f2)) and _solid(v2, f2)
+        added = _area(v2, f2) - area if closed else 0.0
+        if not closed:
             raise InputError(f"mesh is not a closed solid: {before}; neither the T-junction "
                              f"repair nor {tool} closed it (close the solid in the CAD tool)", where)
+        if added > max_fill_fraction * area:
+            raise InputError(f"mesh is not a closed solid: {before}; closing it would add "
+                             f"{100 * added / area:.0f}% of its surface (at most "
+                             f"{100 * max_fill_fraction:g}% is filled in: knowledge_base/tolerances.yaml), "
+                             "so it is a sheet or a shell, not a solid with a small hole", where)
+        done.append(f"{tool} closed {before} ({len(f2) - n_before:+d} triangles, "
+                    f"{100 * added / area:.2g}% of the surface)")
+        v, f = v2, f2
     try:
         arrays_to_manifold(v, f)
     except ValueError as exc:
@@ -192,6 +209,11 @@ def _consistent_winding(v, f, done: list[str]) -> np.ndarray:
     if flipped:
         done.append(f"turned {flipped} inward-facing triangle{'s' if flipped != 1 else ''}")
     return np.asarray(mesh.faces, np.int64)
+
+
+def _area(v, f) -> float:
+    t = np.asarray(v, float)[np.asarray(f)]
+    return float(0.5 * np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1).sum())
 
 
 def _solid(v, f) -> bool:

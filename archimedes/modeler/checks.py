@@ -5,7 +5,7 @@ from __future__ import annotations
 import manifold3d as mf
 import numpy as np
 
-from ..constants import tol
+from ..constants import model_tolerances
 from ..model.assembly import Assembly
 from ..boxes import overlapping_pairs
 from .protocol import Modeler
@@ -38,12 +38,13 @@ def check_assembly(asm: Assembly, modeler: Modeler) -> dict:
             "bounding_sphere_radius": round(prop.sphere_radius, 3),
         })
     warnings = list(asm.warnings)
-    # a part touching nothing would float in the assembled pose
+    # a part touching nothing (nothing within the gap tolerance) would float
+    gap = model_tolerances().gap
     boxes = np.array([asm.parts[n].bounds for n in names])
     touching = set()
-    for i, j in overlapping_pairs(boxes, margin=tol.contact):
+    for i, j in overlapping_pairs(boxes, margin=gap):
         a, b = asm.parts[names[i]], asm.parts[names[j]]
-        if a.solid.min_gap(b.solid, 2 * tol.contact) <= tol.contact:
+        if a.solid.min_gap(b.solid, 2 * gap) <= gap:
             touching.update((a.name, b.name))
     if len(names) > 1:
         for n in names:

@@ -87,7 +87,7 @@ class ManifoldModeler:
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
         self.fit_limits = FitLimits(limits.fit_lateral, limits.fit_lateral_fraction,
-                                    limits.fit_min_engagement, limits.fit_pitch, limits.overlap_depth)
+                                    limits.fit_min_engagement, limits.fit_pitch, 0.0)
 
     # --- bookkeeping ------------------------------------------------------------------
     def part_names(self) -> list[str]:
@@ -143,7 +143,9 @@ class ManifoldModeler:
         world_from_a = self._part(a).world_from_part
         key = self._pair_key(a, b) + (_rounded(world_from_a[:3, :3].T @ d).tobytes(), "fit")
         if key not in self._local_along:         # kept in a's frame, for congruent pairs
-            found = sliding_fit(*self._mesh(a), *self._mesh(b), d, self.fit_limits, self.gap)
+            # erode a by the pair's tessellation overlap only (exact parts are not eroded)
+            limits = replace(self.fit_limits, overlap_mm=1.1 * self._overlap_depth(a, b))
+            found = sliding_fit(*self._mesh(a), *self._mesh(b), d, limits, self.gap)
             if found is not None:
                 found = replace(found, point=_t(apply(np.linalg.inv(world_from_a), np.array([found.point]))[0]))
             self._local_along[key] = found

@@ -20,7 +20,9 @@ import numpy as np
 from ..model.csg import arrays_to_manifold, manifold_to_arrays
 from ..transforms import rotation_between
 
-CLEARANCE = 0.2      # mm round a part in a pocket or a cradle
+CLEARANCE = 0.5      # mm round a part in a pocket or a cradle: a part lowered in straight
+                     # (no search, no compliance) must clear it with the robot's and
+                     # the vision's error; 0.2 mm jammed real parts on the rim
 MARGIN = 0.3         # mm below the deepest protrusion
 WALL = 3.0           # mm of material round pockets and bores
 FLOOR = 2.0          # mm of plate under the deepest pocket

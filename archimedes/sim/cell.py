@@ -35,6 +35,7 @@ from ..optional import pybullet, quiet_stdout
 from ..resources import data_dir
 from ..transforms import apply
 from ..viz.colors import part_color
+from ..model.grasping import top_point
 from .shapes import FitHole, convex_pieces
 
 S = 0.1                    # cm per mm
@@ -117,6 +118,7 @@ class Cell:
         self.robot = comp.robot
         self.work_dir = Path(work_dir)
         self.time = 0.0
+        self._grip_points: dict[str, np.ndarray] = {}
         self.tool: str | None = None
         self.held: tuple[str, int, np.ndarray] | None = None     # part, constraint, tcp_from_body
         self.engaged: dict[tuple[str, str], int] = {}
@@ -196,7 +198,9 @@ class Cell:
         c = np.array(tray["corner"], float)
         self._box((c[0], c[1], -0.5), (c[0] + tray["size"][0], c[1] + tray["size"][1], 0.0),
                                    (0.32, 0.40, 0.50), lift=0.3)
-        # kit holes: a 2 mm collar round each part the grasp planner put in a hole
+        # kit holes: a collar round each part the grasp planner put in a hole, 0.2 mm
+        # clear of its silhouette and a quarter of its height tall (2 to 15 mm): it keeps
+        # a tall, narrow part standing, where it is meant to be
         kit = None
         for name, g in comp.grasps.items():
             if not g.kit_hole:
@@ -204,7 +208,8 @@ class Cell:
             foot = self._tray_pose(name)
             sil = _silhouette_at(self.asm.parts[name], foot)
             ring = sil.offset(2.2, mf.JoinType.Round) - sil.offset(0.2, mf.JoinType.Round)
-            solid = mf.Manifold.extrude(ring, 2.0)
+            height = float(np.ptp(apply(foot, self.asm.parts[name].design_vertices)[:, 2]))
+            solid = mf.Manifold.extrude(ring, min(max(0.25 * height, 2.0), 15.0))
             kit = solid if kit is None else kit + solid
         if kit is not None:
             v, f = manifold_to_arrays(kit)
@@ -333,10 +338,11 @@ class Cell:
                 self._call(p.changeDynamics, body, link, localInertiaDiagonal=inertia)
 
     def _jitter(self, name, tray) -> np.ndarray:
-        """Parts that vision locates lie loose in the tray: a deterministic offset of up
-        to 0.8 mm and 2 degrees, which the vision correction must take out."""
-        if name not in self.comp.fits:
-            return tray
+        """Parts that vision locates lie loose in the tray (unless a kit hole holds them):
+        a deterministic offset of up to 0.8 mm and 2 degrees, which the vision correction
+        must take out."""
+        if name not in self.comp.fits or self.comp.grasps[name].kit_hole:
+            return tray                   # a kit hole holds a part where it is meant to be
         rng = np.random.default_rng(zlib.crc32(name.encode()))
         dx, dy = rng.uniform(-0.8, 0.8, 2)
         dth = rng.uniform(-2.0, 2.0)
@@ -556,12 +562,10 @@ class Cell:
         tcp = np.array(self.tcp_pose[:3])
         best = None
         for name in self.parts:
-            v = apply(self.design_frame_of(name), self.asm.parts[name].design_vertices)
-            top = v[:, 2].max()
+            x, y, top = apply(self.design_frame_of(name), self._grip_point(name)[None])[0]
             g = self.comp.grasps.get(name)
             depth = g.grip_depth if g else 0.0
-            xy = v[v[:, 2] >= top - 1e-3][:, :2].mean(axis=0)
-            d = math.hypot(*(xy - tcp[:2])) + abs(top - depth - tcp[2])
+            d = math.hypot(x - tcp[0], y - tcp[1]) + abs(top - depth - tcp[2])
             if best is None or d < best[0]:
                 best = (d, name)
         if best is None or best[0] > 1.0:
@@ -579,6 +583,16 @@ class Cell:
         self.held = (name, cons, tcp_from_body)
         self.set_tcp(*self.tcp_pose, joints=self.joints)
         return name
+
+    def _grip_point(self, name) -> np.ndarray:
+        """The point of the part (design frame) the program takes it by: the top point
+        of it as it lies in the tray (the compiler's), carried with the part as it moves
+        or settles, so that a slight tilt does not move it across the top face."""
+        if name not in self._grip_points:
+            tray = self.parts[name].tray
+            top = top_point(apply(tray, self.asm.parts[name].design_vertices))
+            self._grip_points[name] = apply(np.linalg.inv(tray), top[None])[0]
+        return self._grip_points[name]
 
     def rest(self, names):
         """Let settled parts sleep (Bullet's deactivation), as an assembly at rest does:

@@ -4,7 +4,7 @@
 # base at z = 0. factory_asset_info_insertion.yaml there gives the sizes: the hole block is
 # 8.992 mm tall and its hole 8.9916 mm deep, so the seated peg's base is 0.0004 mm up.
 # trimesh calls the hole blocks open: their caps meet the subdivided walls at T-junctions.
-assembly: factory_rect_tight
+assembly: factory_rect
 units: mm
 description: "Factory rect 8 mm peg in its hole, tight fit (real CAD export)"
 parts:
