@@ -24,6 +24,7 @@ import numpy as np
 from ..constants import tol
 from ..model.csg import arrays_to_manifold
 from ..transforms import basis, cross
+from .heightfield import swept_clear
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
 
@@ -380,6 +381,8 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     d = unit(direction)
     va, vb = np.asarray(va, float), np.asarray(vb, float)
     fa, fb = np.asarray(fa), np.asarray(fb)
+    if swept_clear(va, fa, vb, fb, d, 0.5 * contact):
+        return float("inf")
     lo_a, hi_a = _aabb(va)
     lo_b, hi_b = _aabb(vb)
     # Broad phase: A's bounding box swept along d (to infinity) against B's box.
