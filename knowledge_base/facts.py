@@ -175,7 +175,8 @@ class Column(Fact):
     """At ``step`` the parts ``parts`` (the new part on top) stand as one free column: not
     held sideways. ``height`` and ``diameter`` (of its footprint) in mm; ``margin`` the
     distance of the centre of mass's projection inside the support polygon (mm) and
-    ``tip_angle_deg`` the tilt that would topple it."""
+    ``tip_angle_deg`` the tilt that would topple it; ``on_table`` says its bottom part
+    stands on the table (or the fixture), not on other parts."""
 
     step = Field(int, mandatory=True)
     top = Field(str, mandatory=True)
@@ -184,6 +185,7 @@ class Column(Fact):
     diameter = Field(float, mandatory=True)
     margin = Field(float, mandatory=True)
     tip_angle_deg = Field(float, mandatory=True)
+    on_table = Field(bool, default=True)
 
     def sentence(self) -> str:
         return f"{_and(self['parts'])} stand as a free column {self['height']:.3g} mm high on a {self['diameter']:.3g} mm footprint, toppling past {self['tip_angle_deg']:.3g} deg"

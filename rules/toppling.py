@@ -8,13 +8,15 @@ from archimedes.knowledge_base.facts import Column, Infeasible, Param, Supported
 class Toppling(RuleSet):
     @Rule(Param(section="toppling", key="method", value="ratio"),
           Param(section="toppling", key="ratio_threshold", value=MATCH.limit),
-          Column(step=MATCH.s, top=MATCH.p, parts=MATCH.parts, height=MATCH.h, diameter=MATCH.d),
-          TEST(lambda h, d, limit: d <= 0 or h / d > limit), salience=20)
-    def toppling_ratio(self, s, p, parts, h, d, limit):
+          Column(step=MATCH.s, top=MATCH.p, parts=MATCH.parts, height=MATCH.h, diameter=MATCH.d,
+                 on_table=MATCH.ground),
+          TEST(lambda h, d, limit, ground: (d <= 0 and ground) or (d > 0 and h / d > limit)), salience=20)
+    def toppling_ratio(self, s, p, parts, h, d, limit, ground):
         """A free-standing column topples when its height exceeds ``toppling.ratio_threshold``
         times the diameter of its footprint: the paper's height-to-diameter rule, "crude
         but effective" for the stronglink's disks and pins (§IV). A column that stands on
-        a point or a line (a round end, an edge) has no footprint at all."""
+        the table on a point or a line (a round end, an edge) has no footprint at all; one
+        that lies in other parts on a line (a shaft in its bores) is theirs to hold."""
         if d <= 0:
             why = f"{' on '.join(parts)} would stand free, {h:.3g} mm high on a point or a line (no footprint area)"
         else:

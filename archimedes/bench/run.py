@@ -20,7 +20,10 @@ import numpy as np
 from ..fileio import atomic_write
 
 STAGES = ("load", "relations", "plan", "compile", "simulate")
-TARGETS = {"wheel_pipeline_s": 0.3, "parts_200_s": 5.0, "parts_1000_s": 60.0, "exponent": 1.3, "speedup_200": 10.0}
+TARGETS = {"wheel_pipeline_s": 0.3, "parts_200_s": 5.0, "parts_1000_s": 60.0, "exponent": 1.3, "speedup_200": 10.0,
+           "real_pair_plan_s": 1.0}
+# real CAD exports from parts_library/ (AutoMate plug/socket pairs, 1.5k to 27k triangles)
+REAL_MESH = ("automate_00014", "automate_00437", "automate_00077", "automate_00255")
 
 
 def run_case(case: dict, limit: float) -> dict:
@@ -66,8 +69,10 @@ def growth_exponent(points: list[tuple[int, float]]) -> float | None:
 
 
 def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: bool = True,
-              simulate: bool = False, limit: float = 120.0, out=None, echo=print) -> dict:
+              simulate: bool = False, limit: float = 120.0, out=None, echo=print, real_mesh: bool = True) -> dict:
     cases = [{"family": "pattern_wheel", "size": 13, "mode": "pipeline", "simulate": simulate}]
+    if real_mesh:
+        cases += [{"family": "real_mesh", "size": 2, "mode": "pipeline", "model": m} for m in REAL_MESH]
     for family in families:
         for mode in ("pipeline", "naive") if naive else ("pipeline",):
             cases += [{"family": family, "size": n, "mode": mode} for n in sizes]
@@ -92,7 +97,7 @@ def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: boo
 
 def _exponents(results) -> dict:
     out = {}
-    for family in sorted({r["family"] for r in results if r["family"] != "pattern_wheel"}):
+    for family in sorted({r["family"] for r in results if r["family"] not in ("pattern_wheel", "real_mesh")}):
         for mode in ("pipeline", "naive"):
             for stage in ("relations", "plan"):
                 pts = [(r["parts"], r["stages"][stage]["seconds"]) for r in results
@@ -141,6 +146,11 @@ def _targets(results) -> list[dict]:
     a, b = rp(smart), rp(slow)
     add("speed-up over the naive baseline at 200 parts (x)", TARGETS["speedup_200"],
         round(b / a, 1) if a and b else None, better="higher")
+    real = [r for r in results if r["family"] == "real_mesh" and "plan" in r["stages"]]
+    largest = max(real, key=lambda r: r.get("triangles") or 0, default=None)
+    add(f"real-mesh pair ({largest['model']}, {largest['triangles']} triangles), load to plan (s)"
+        if largest else "real-mesh pair, load to plan (s)", TARGETS["real_pair_plan_s"],
+        round(sum(largest["stages"][s]["seconds"] for s in ("load", "relations", "plan")), 4) if largest else None)
     return rows
 
 
@@ -151,7 +161,8 @@ def _row(r) -> str:
         cells.append(f"{v:>9.3f}" if v is not None else f"{'-':>9}")
     peak = r.get("peak_mb")
     cells.append(f"{peak:>8.0f}" if peak else f"{'-':>8}")
-    return " ".join(cells) + f"  {r['outcome']}"
+    what = f" ({r['model']}, {r['triangles']} triangles)" if r.get("model") and r.get("triangles") else ""
+    return " ".join(cells) + f"  {r['outcome']}{what}"
 
 
 def header() -> str:

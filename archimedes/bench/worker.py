@@ -59,13 +59,13 @@ def run_case(case: dict) -> None:
     _import_all(case)
     clock = StageClock(on_start=lambda _: rss.reset(), on_end=ended)
     with clock("load"):
-        if case["family"] == "pattern_wheel":
+        if case["family"] in ("pattern_wheel", "real_mesh"):
             from ..model import load_assembly
 
-            asm = load_assembly("pattern_wheel")
+            asm = load_assembly(case.get("model", "pattern_wheel"))
         else:
             asm = assembly_from_spec(FAMILIES[case["family"]](case["size"]), f"{case['family']}_{case['size']}")
-    _emit({"parts": len(asm.parts)})
+    _emit({"parts": len(asm.parts), "triangles": int(sum(len(p.faces) for p in asm.parts.values()))})
     if case["mode"] == "naive":
         _naive(asm, clock)
     else:

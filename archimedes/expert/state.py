@@ -30,6 +30,7 @@ class StateFacts:
         self.asm, self.rel, self.modeler, self.params = assembly, relations, modeler, params
         self.fixtures = tuple(fixtures)
         self.limits = model_tolerances()
+        self._fits: dict[tuple, object] = {}       # (part, other, way out) -> its fit or None
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
@@ -149,13 +150,21 @@ class StateFacts:
         when it leaves along ``way_out`` (the modeler's :meth:`fit` query)."""
         lo, hi = self.asm.parts[p].bounds
         reach = max(self.limits.fit_lateral, self.limits.fit_lateral_fraction * float(np.max(hi - lo))) + self.limits.gap
+        d = np.asarray(way_out, float)
         out = []
         for q in sorted(others):
             qlo, qhi = self.asm.parts[q].bounds
-            if np.all(qlo <= hi + reach) and np.all(lo <= qhi + reach):
-                c = self.modeler.fit(p, q, way_out)
-                if c is not None:
-                    out.append(c)
+            if not (np.all(qlo <= hi + reach) and np.all(lo <= qhi + reach)):
+                continue
+            # guided for the least engagement: their extents along the way out overlap by it
+            key = (p, q, tuple(way_out))
+            if key not in self._fits:
+                along_p = self.asm.parts[p].design_vertices @ d
+                along_q = self.asm.parts[q].design_vertices @ d
+                deep = along_q.max() - along_p.min() >= self.limits.fit_min_engagement
+                self._fits[key] = self.modeler.fit(p, q, way_out) if deep else None
+            if self._fits[key] is not None:
+                out.append(self._fits[key])
         return out
 
     def _supports(self, p, state, up) -> tuple[str, ...]:
@@ -197,7 +206,8 @@ class StateFacts:
         h_com = float(com @ up) - base_level
         tip = float(np.degrees(np.arctan2(margin, max(h_com, 1e-9))))
         return Column(step=step, top=top, parts=tuple(parts), height=round(float(np.ptp(heights)), 6),
-                      diameter=round(diameter, 6), margin=round(margin, 6), tip_angle_deg=round(tip, 4))
+                      diameter=round(diameter, 6), margin=round(margin, 6), tip_angle_deg=round(tip, 4),
+                      on_table=bool(base_level <= table + self.limits.gap))
 
     def _loose(self, p, welded) -> bool:
         """A pin through the aligned holes of a weld not yet made."""
