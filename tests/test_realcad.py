@@ -29,7 +29,7 @@ SIM_FAILS = {
     "00329": "V-HACD hulls of the thin sleeve and its ring stop the sleeve at the ring's mouth",
     "00537": "V-HACD hulls of the socket lose its floor: the plug sinks 2 mm past its seat",
     "00768": "the ring, 0.44 mm above its seat in the design, settles onto it: 0.54 mm off",
-    "01053": "the socket, on a cradle, tilts when the plug goes in: 1.6 mm off",
+    "01053": "the socket, loose on the table, settles 0.37 mm off; the plug, corrected onto it, tips it",
 }
 MARGIN_MM = 1.0      # the dataset's figure is the exit plus 1 mm, rounded up (README there)
 
