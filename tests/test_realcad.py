@@ -23,11 +23,9 @@ FACTORY = {"round_tight": "factory_round", "round_loose": "parts_library/factory
 # Known failures in the simulated cell, each with what goes wrong (issue 17 stays open
 # on them). strict: a pair that starts to pass must be moved out of this list.
 SIM_FAILS = {
-    "00014": "the hook's two legs go into their slots, but the cell's convex hulls of the "
-             "U-shaped hook (V-HACD) do not let it seat; it ends tipped over",
+    "00014": "the cell's convex hulls (V-HACD) of the U-shaped hook stop its legs 2.8 mm above their seats",
     "00143": "the plug stands on its one thin leg in the tray and tilts before it is picked",
     "00329": "V-HACD hulls of the thin sleeve and its ring stop the sleeve at the ring's mouth",
-    "00537": "V-HACD hulls of the socket lose its floor: the plug sinks 2 mm past its seat",
     "00768": "the ring, 0.44 mm above its seat in the design, settles onto it: 0.54 mm off",
     "01053": "the socket, loose on the table, settles 0.37 mm off; the plug, corrected onto it, tips it",
 }

@@ -45,6 +45,7 @@ DT = 1.0 / 400.0           # physics step, s
 INERTIA_FLOOR = 2.0        # g mm^2, see Cell._inertia_floor
 ENGAGE_ABOVE_MM = 0.5      # a peg this close above its hole's mouth engages (a decomposed hull
                            # may stand proud of the mesh by a tenth of a mm and touch first)
+PASSING = 0.05             # of the smaller piece: less in common is a seat touching, not a pass
 MAX_PIECES = 128           # pybullet keeps a body's base and at most 127 links
 GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
 
@@ -717,10 +718,10 @@ class Cell:
         for i, ha in enumerate(pa.hulls):
             sa = mf.Manifold.hull_points((ha + pa.com).tolist())
             for j, sb in enumerate(hulls_b):
-                # more than a sliver in common: a real export's mating faces overlap a
-                # little (tessellation), and a seat must keep colliding
+                # more than a sliver in common (PASSING): real mating faces, and V-HACD
+                # hulls, overlap a little, and a seat must keep colliding
                 common = (sa ^ sb).volume()
-                if common > 1e-6 and common > 0.01 * min(sa.volume(), sb.volume()):
+                if common > 1e-6 and common > PASSING * min(sa.volume(), sb.volume()):
                     out.append((i, j))
         return out
 
