@@ -150,19 +150,14 @@ class StateFacts:
         when it leaves along ``way_out`` (the modeler's :meth:`fit` query)."""
         lo, hi = self.asm.parts[p].bounds
         reach = max(self.limits.fit_lateral, self.limits.fit_lateral_fraction * float(np.max(hi - lo))) + self.limits.gap
-        d = np.asarray(way_out, float)
         out = []
         for q in sorted(others):
             qlo, qhi = self.asm.parts[q].bounds
             if not (np.all(qlo <= hi + reach) and np.all(lo <= qhi + reach)):
                 continue
-            # guided for the least engagement: their extents along the way out overlap by it
             key = (p, q, tuple(way_out))
             if key not in self._fits:
-                along_p = self.asm.parts[p].design_vertices @ d
-                along_q = self.asm.parts[q].design_vertices @ d
-                deep = along_q.max() - along_p.min() >= self.limits.fit_min_engagement
-                self._fits[key] = self.modeler.fit(p, q, way_out) if deep else None
+                self._fits[key] = self.modeler.fit(p, q, way_out)
             if self._fits[key] is not None:
                 out.append(self._fits[key])
         return out

@@ -34,9 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..transforms import basis
 from .geometry import face_normals, ray_hits, shrink, triangles
-from .heightfield import envelope
+from .heightfield import envelope, frame_along
 
 # barycentric weights of the sample points on a face: its centre, and towards each corner
 # and each edge's middle
@@ -64,11 +63,6 @@ class SlidingFit:
     lateral: float             # the lateral limit s used (mm)
 
 
-def _frame(d):
-    u, w = basis(d)
-    return np.stack([u, w, np.asarray(d, float)], axis=1)            # columns u, w, d
-
-
 MAX_CELLS = 4_000_000     # grid cells per envelope; a coarser pitch is used above it
 
 
@@ -89,8 +83,10 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
     or ``None``: A does not leave B along ``d``, or it is not guided for at least
     ``limits.min_engagement_mm``. ``gap`` is the contact tolerance (surfaces closer than
     it touch): it is the slack allowed in the removability test."""
-    frame = _frame(d)
+    frame = frame_along(d)
     pa, pb = np.asarray(va, float) @ frame, np.asarray(vb, float) @ frame
+    if pb[:, 2].max() - pa[:, 2].min() < limits.min_engagement_mm:
+        return None                                   # B ends below the least engagement
     pa_in = shrink(pa, fa, limits.overlap_mm) if limits.overlap_mm > 0 else pa
     width = float(np.min(np.ptp(pa[:, :2], axis=0)))
     s = max(limits.lateral_mm, limits.lateral_fraction * width)

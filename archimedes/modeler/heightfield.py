@@ -20,6 +20,14 @@ import numpy as np
 from ..transforms import basis
 
 _BLOCK = 1 << 22          # pixel candidates rasterised per numpy block
+
+
+def frame_along(d) -> np.ndarray:
+    """``(3, 3)``: columns ``u, w, d``; points times it are in grid coordinates (x, y
+    across ``d``, z along it)."""
+    u, w = basis(d)
+    return np.stack([u, w, np.asarray(d, float)], axis=1)
+
 MAX_CELLS = 4_000_000     # grid cells; a coarser pitch is used above it
 
 
@@ -141,8 +149,7 @@ def swept_clear(va, fa, vb, fb, d, slack: float, pitch: float = 0.1) -> bool:
     line parallel to ``d``, nothing of B lies above the lowest point of A by more than
     ``slack``, with both bounded over whole pixels (:func:`bounding_envelope`). ``False``
     means only that this test cannot tell."""
-    u, w = basis(d)
-    frame = np.stack([u, w, np.asarray(d, float)], axis=1)
+    frame = frame_along(d)
     pa, pb = np.asarray(va, float) @ frame, np.asarray(vb, float) @ frame
     lo = np.maximum(pa[:, :2].min(axis=0), pb[:, :2].min(axis=0))
     hi = np.minimum(pa[:, :2].max(axis=0), pb[:, :2].max(axis=0))
