@@ -20,3 +20,50 @@ def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int,
         j = j[np.all(lo[j] <= hi[k], axis=1) & np.all(lo[k] <= hi[j], axis=1)]
         out += [(min(a, b), max(a, b)) for a, b in zip([int(order[k])] * len(j), order[j].tolist())]
     return sorted(out)
+
+
+def box_pairs(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray,
+              margin: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Index arrays ``(i, j)`` of every box ``i`` of set A ``(n, 3)`` and ``j`` of set B
+    ``(m, 3)`` that overlap when each is grown by ``margin`` (and maybe a few more that
+    only share a grid cell: the caller tests what it needs). A uniform grid hash whose
+    cell is twice the median box size, joined by sorting: no n x m matrix."""
+    lo_a, hi_a = np.asarray(lo_a, float) - margin, np.asarray(hi_a, float) + margin
+    lo_b, hi_b = np.asarray(lo_b, float) - margin, np.asarray(hi_b, float) + margin
+    empty = np.zeros(0, np.int64)
+    if len(lo_a) == 0 or len(lo_b) == 0:
+        return empty, empty
+    size = np.median(np.concatenate([hi_a - lo_a, hi_b - lo_b]), axis=0)
+    cell = max(2.0 * float(size.max()), 1e-6)
+    origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
+    dims = np.floor((np.maximum(hi_a.max(axis=0), hi_b.max(axis=0)) - origin) / cell).astype(np.int64) + 1
+
+    def cells(lo, hi):
+        c0 = np.floor((lo - origin) / cell).astype(np.int64)
+        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+        n = c1 - c0 + 1
+        count = n.prod(axis=1)
+        owner = np.repeat(np.arange(len(lo)), count)
+        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        nx, ny = n[owner, 0], n[owner, 1]
+        ix = c0[owner, 0] + k % nx
+        iy = c0[owner, 1] + (k // nx) % ny
+        iz = c0[owner, 2] + k // (nx * ny)
+        key = ix + dims[0] * (iy + dims[1] * iz)
+        order = np.argsort(key, kind="stable")
+        return key[order], owner[order]
+
+    key_a, own_a = cells(lo_a, hi_a)
+    key_b, own_b = cells(lo_b, hi_b)
+    # for each entry of A, the run of B's entries with the same cell
+    start = np.searchsorted(key_b, key_a, side="left")
+    stop = np.searchsorted(key_b, key_a, side="right")
+    count = stop - start
+    i = np.repeat(own_a, count)
+    j = own_b[np.repeat(start, count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))]
+    if len(i) == 0:
+        return empty, empty
+    keep = np.all((lo_a[i] <= hi_b[j]) & (lo_b[j] <= hi_a[i]), axis=1)
+    # a pair sharing several cells is found in each: keep it once
+    pairs = np.unique(i[keep] * len(lo_b) + j[keep])
+    return pairs // len(lo_b), pairs % len(lo_b)

@@ -133,7 +133,7 @@ def _role(pa, pb, z_lo, z_hi) -> str:
     return "peg" if span_a <= span_b else "hole"
 
 
-def _wall_gap(ta, tb, z_lo, z_hi, reach, samples: int = 600) -> float | None:
+def _wall_gap(ta, tb, z_lo, z_hi, reach, samples: int = 300) -> float | None:
     """The median gap (mm, negative where the walls overlap) from A's walls across ``d``
     in the band ``[z_lo, z_hi]``, along their outward normals, to B's walls that face
     them within ``reach``. ``None`` when no wall faces another."""

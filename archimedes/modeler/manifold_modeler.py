@@ -9,6 +9,7 @@ from typing import Sequence
 import manifold3d as mf
 import numpy as np
 
+from ..boxes import box_pairs
 from ..constants import model_tolerances, tol
 from ..errors import InputError
 from ..model.assembly import Assembly
@@ -391,14 +392,13 @@ def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
     if len(idx) == 0 or len(jdx) == 0:
         return []
     # a face of a and a face of b facing each other across a gap below the fit clearance,
-    # with overlapping extents
-    opposed = na[idx] @ nb[jdx].T < -0.9                                   # (i, j)
-    gap = np.einsum("jk,ik->ij", nb[jdx], ta[idx].mean(axis=1)) - np.einsum("jk,jk->j", nb[jdx], tb[jdx, 0])[None]
-    lo_a, hi_a = ta[idx].min(axis=1), ta[idx].max(axis=1)
-    lo_b, hi_b = tb[jdx].min(axis=1), tb[jdx].max(axis=1)
-    overlap = np.all((lo_a[:, None] <= hi_b[None] + reach) & (lo_b[None] <= hi_a[:, None] + reach), axis=2)
-    pair = opposed & (np.abs(gap) <= reach) & overlap
-    hit_faces = set(idx[np.flatnonzero(pair.any(axis=1))].tolist())
+    # with overlapping extents (boxes within reach of each other, from the grid hash)
+    i, j = box_pairs(ta[idx].min(axis=1), ta[idx].max(axis=1), tb[jdx].min(axis=1), tb[jdx].max(axis=1),
+                     0.5 * reach)
+    ia, jb = idx[i], jdx[j]
+    opposed = np.einsum("ij,ij->i", na[ia], nb[jb]) < -0.9
+    gap = np.einsum("ij,ij->i", nb[jb], ta[ia].mean(axis=1)) - np.einsum("ij,ij->i", nb[jb], tb[jb, 0])
+    hit_faces = set(np.unique(ia[opposed & (np.abs(gap) <= reach)]).tolist())
     if not hit_faces:
         return []
     faces = np.array(sorted(hit_faces))
