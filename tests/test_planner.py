@@ -258,3 +258,20 @@ def test_a_part_that_would_topple_gets_a_cradle(write, tmp_path, run_cli):
     cradle = design_cradle(asm, "dowel", (0.0, 0.0, 1.0), 0.0)
     # the sleeve clears the dowel all round by the clearance (less the facets' sagitta)
     assert asm.parts["dowel"].solid.min_gap(cradle.solid(), 1.0) == pytest.approx(CLEARANCE, abs=0.02)
+
+
+def test_a_part_on_a_rounded_underside_gets_a_seat_in_its_cradle():
+    """00768's socket stands on two legs curved underneath: it touches the table along a
+    line, and rocked 1.2 deg in a plain sleeve. 00537's stands on a flat foot."""
+    from pathlib import Path
+
+    from archimedes.planner.fixtures import CLEARANCE, design_cradle
+
+    data = Path(__file__).parent / "data" / "realcad"
+    rocker = load_assembly(str(data / "00768.glb"))
+    seated = design_cradle(rocker, "socket", (0.0, 0.0, 1.0), 0.0).solid()
+    assert (seated ^ rocker.parts["socket"].solid).volume() < 1e-6     # it cuts into nothing
+    assert rocker.parts["socket"].solid.min_gap(seated, 1.0) < 1e-3    # and holds the part from below
+    footed = load_assembly(str(data / "00537.glb"))
+    sleeve = design_cradle(footed, "socket", (0.0, 0.0, 1.0), 0.0).solid()
+    assert footed.parts["socket"].solid.min_gap(sleeve, 1.0) == pytest.approx(CLEARANCE, abs=0.05)

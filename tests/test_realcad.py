@@ -23,8 +23,6 @@ FACTORY = {"round_tight": "factory_round", "round_loose": "parts_library/factory
 # Known failures in the simulated cell, each with what goes wrong (issue 17 stays open
 # on them). strict: a pair that starts to pass must be moved out of this list.
 SIM_FAILS = {
-    "00014": "the socket's V-HACD pieces stand at least 0.4 mm proud of its slots' floor (they reach z 13.996 "
-             "where the hook's seat is at 13.589), so the hook rests 0.5 mm high: 0.65 mm off",
     "00143": "the plug stands on its one thin leg in the tray and tilts before it is picked: the gripper closes on nothing",
 }
 FREE_MM = 1.0        # fit.free_mm: a part is free of its mate this far clear of it

@@ -3,11 +3,13 @@
 import copy
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
+from archimedes import load_assembly
 from archimedes.compiler.workcell import load_workcell
 from archimedes.errors import InputError
 from archimedes.optional import pybullet, quiet_stdout
@@ -267,6 +269,40 @@ def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp
     assert pieces.method == "vhacd" and len(pieces.hulls) >= 4
     centre = np.zeros((1, 3))               # the middle of the hole is in no piece
     assert all(Delaunay(h).find_simplex(centre)[0] < 0 for h in pieces.hulls)
+
+
+def test_a_real_socket_is_cut_in_slabs_at_its_slots_floor(tmp_path):
+    """00014's hook rests on the floor of its socket's slots (z 13.589). No piece of the
+    socket reaches across that level (a V-HACD hull across it stood 0.4 mm proud of the
+    floor and propped the hook), one tops at it, and none leaves the socket's hull."""
+    import manifold3d as mf
+
+    from archimedes.sim.shapes import convex_pieces
+
+    socket = load_assembly(str(data_dir("parts_library") / "automate_00014")).parts["socket"]
+    pieces = convex_pieces(socket.design_vertices, socket.faces, np.zeros(3), socket.solid, tmp_path)
+    assert pieces.method == "slabs"
+    floor = 13.589
+    assert all(h[:, 2].max() <= floor + 1e-3 or h[:, 2].min() >= floor - 1e-3 for h in pieces.hulls)
+    assert any(abs(h[:, 2].max() - floor) < 1e-3 for h in pieces.hulls)
+    hull = socket.solid.hull()
+    assert all((mf.Manifold.hull_points(h.tolist()) - hull).volume() < 1e-3 for h in pieces.hulls)
+
+
+def test_a_cradle_with_a_seat_is_decomposed_exactly_as_a_terrain(tmp_path):
+    import manifold3d as mf
+
+    from archimedes.model.csg import arrays_to_manifold
+    from archimedes.planner.fixtures import design_cradle
+    from archimedes.sim.shapes import convex_pieces
+
+    asm = load_assembly(str(Path(__file__).parent / "data" / "realcad" / "00768.glb"))
+    cradle = design_cradle(asm, "socket", (0.0, 0.0, 1.0), 0.0)
+    solid = arrays_to_manifold(cradle.vertices, cradle.faces)
+    pieces = convex_pieces(cradle.vertices, cradle.faces, np.zeros(3), solid, tmp_path, others=None, exact_holes=True)
+    assert pieces.method == "terrain"
+    union = mf.Manifold.batch_boolean([mf.Manifold.hull_points(h.tolist()) for h in pieces.hulls], mf.OpType.Add)
+    assert (union - solid).volume() < 1e-3 and (solid - union).volume() < 1e-3
 
 
 def test_a_flat_piece_is_dropped_not_handed_to_qhull():

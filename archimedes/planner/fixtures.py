@@ -4,7 +4,13 @@
   part that reaches below the support surface: the part's silhouette grown by a
   clearance, as deep as it protrudes plus a margin.
 * A **cradle** is a sleeve standing on the table round a part that would topple, bored
-  to the part's silhouette plus a clearance, half as high as the part.
+  to the part's silhouette plus a clearance, half as high as the part. A part that does
+  not stand on a flat foot (a rounded underside, legs on a curve: it rests on a line
+  and rocks in the sleeve's clearance) gets a seat too: the material under its convex
+  hull's underside, from the table up, within the hull's outline. The seat meets the
+  part only at its lowest points and holds it at its design pose, and the part comes
+  down into it along the up axis. A part whose foot (its underside within 0.05 mm of
+  its lowest point) is a quarter of its outline or more stands on it, in the sleeve.
 
 Each fixture is a real solid in the design frame (mm), checked not to cut into any part
 of the assembly, and written as STL with the plan.
@@ -74,6 +80,27 @@ def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
     return solid.transform([list(map(float, row)) for row in m[:3, :4]])
 
 
+SEAT_MIN_MM = 0.05   # mm: the underside within this of its lowest point is the part's foot
+FOOT_SHARE = 0.25    # a foot this share of the hull's outline stands the part: no seat
+
+
+def _seat(solid: mf.Manifold, table: float, height: float) -> mf.Manifold:
+    """The material between the table and ``solid``'s convex hull (up frame), within
+    the hull's outline and below ``table + height``: empty for a part on a flat foot."""
+    hull = solid.hull()
+    pts = np.asarray(hull.to_mesh().vert_properties, float)[:, :3]
+    top = table + height
+    if pts[:, 2].min() - table > SEAT_MIN_MM:
+        return mf.Manifold()                        # it stands off the table: the sleeve's to hold
+    foot = solid.trim_by_plane((0.0, 0.0, -1.0), -(table + SEAT_MIN_MM)).project().area()
+    if foot >= FOOT_SHARE * hull.project().area():
+        return mf.Manifold()                        # it stands on a foot
+    above = mf.Manifold.hull_points(np.concatenate([pts, pts + [0.0, 0.0, top - pts[:, 2].min() + 1.0]]).tolist())
+    block = mf.Manifold.extrude(hull.project(), height).translate((0, 0, table))
+    seat = block - above
+    return mf.Manifold() if seat.is_empty() else seat
+
+
 def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate") -> FixtureDesign:
     """A nest plate whose top is the support surface at height ``table`` along ``up``,
     pocketed under each part of ``protruding`` (part -> depth below the table)."""
@@ -113,7 +140,7 @@ def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> 
         return None
     sil = s.project()
     ring = sil.offset(CLEARANCE + WALL, mf.JoinType.Round) - sil.offset(CLEARANCE, mf.JoinType.Round)
-    sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table))
+    sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table)) + _seat(s, table, height)
     solid = _apply(sleeve, back)
     for other in asm.names:
         if (solid ^ asm.parts[other].solid).volume() > 1e-3:

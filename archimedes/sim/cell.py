@@ -319,7 +319,7 @@ class Cell:
             self._drawing(self._visual(part.design_vertices - com, part.faces, part_color(part)), body, pos, orn)
             mu = float(materials.get(part.material, {}).get("friction", 0.5))
             self._call(p.changeDynamics, body, -1, lateralFriction=mu, spinningFriction=0.001,
-                       rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05,
+                       rollingFriction=0.0001, linearDamping=0.05, angularDamping=0.05, frictionAnchor=1,
                        activationState=p.ACTIVATION_STATE_ENABLE_SLEEPING)
             self._inertia_floor(body)
             self.parts[name] = SimPart(name, body, com, props.mass, pieces.method, tray,
@@ -747,7 +747,8 @@ class Cell:
             self.held = (name, cons, hold)
             self.set_tcp(*self.tcp_pose, joints=self.joints)
         way_out = f.axis if axial >= 0 else -f.axis           # the carried part's, design frame
-        for i, j in self._passing_pieces(other, moving, way_out, abs(axial)):
+        reach = float(self.cell.data.get("compliance", {}).get("capture_mm", 0.25)) + f.clearance
+        for i, j in self._passing_pieces(other, moving, way_out, abs(axial), reach):
             self._call(p.setCollisionFilterPair, a.body, b.body, i - 1, j - 1, 0)
         # the two bodies as they are once the offset is taken up, free along the axis:
         # a joint made from their present relation (not the design's) agrees with the
@@ -761,15 +762,19 @@ class Cell:
         self.lateral_corrections.append({"peg": f.peg, "hole": f.hole, "lateral_mm": round(lateral, 4),
                                          "tilt_deg": round(tilt, 3), "t": round(self.time, 3)})
 
-    def _passing_pieces(self, a: str, b: str, way_out: np.ndarray, travel: float) -> list[tuple[int, int]]:
+    def _passing_pieces(self, a: str, b: str, way_out: np.ndarray, travel: float,
+                        reach: float = 0.0) -> list[tuple[int, int]]:
         """The pairs of convex pieces of ``a`` and of ``b`` (the carried part, ``travel``
         mm out of its seat along ``way_out``) that the fit's travel takes through each
         other: the peg's shank in the hole's (filled) bore. A pair passes when it has
         more than a sliver in common in the design (``PASSING`` of the smaller piece;
         mating faces, and V-HACD hulls, overlap a little there, and a seat must keep
-        colliding), or anything in common with ``b`` anywhere up the travel: the
-        modeler proved the real shapes slide apart along the fit, so what the pieces
-        meet there is their approximation, not the parts."""
+        colliding) or one of them holds more of the other real part than the two real
+        parts have in common, or anything in common with ``b`` anywhere up the travel, ``b``
+        widened across the axis by ``reach`` (the compliance's capture and the fit's
+        clearance: how far off its axis the fit takes the part in): the modeler
+        proved the real shapes slide apart along the fit, so what the pieces meet there
+        is their approximation, or the rim the compliance guides the part past."""
         import manifold3d as mf
 
         pa, pb = self.parts[a], self.parts[b]
@@ -777,23 +782,33 @@ class Cell:
         pieces_b = [(hb + pb.com) for hb in pb.hulls]
         hulls_a = [mf.Manifold.hull_points(h.tolist()) for h in pieces_a]
         hulls_b = [mf.Manifold.hull_points(h.tolist()) for h in pieces_b]
+        # up the travel: each of b's pieces swept from just off the seat (the seat itself
+        # is left to the design test: its pieces separate at once) to the travel's end,
+        # which is convex (a piece's hull at both ends), so no level is missed
+        way = np.asarray(way_out, float)
+        start = min(0.5, travel / 8)
+        across = np.linalg.svd(way[None])[2][1:] * reach          # two directions normal to it
+        spread = np.concatenate([across, -across, np.zeros((1, 3))])
+        swept = [np.concatenate([h[:, None] + start * way + spread, h[:, None] + travel * way + spread]).reshape(-1, 3)
+                 for h in pieces_b]
+        hulls_swept = [mf.Manifold.hull_points(h.tolist()) for h in swept]
         box_a = np.array([[h.min(axis=0), h.max(axis=0)] for h in pieces_a])
         box_b = np.array([[h.min(axis=0), h.max(axis=0)] for h in pieces_b])
-        # up the travel: every eighth of it, and closer to the seat every 0.5 x 2^k mm
-        # (the seat itself is left to the design test: its pieces separate at once)
-        ts = sorted({*np.linspace(0.0, travel, 9)[1:].tolist(), *[0.5 * 2.0 ** k for k in range(12) if 0.5 * 2.0 ** k < travel]})
-        shifts = [t * np.asarray(way_out, float) for t in ts]
+        box_s = np.array([[h.min(axis=0), h.max(axis=0)] for h in swept])
+        # a piece with more of the other real part in it than the two real parts have in
+        # common (their tessellation's overlap) stands where the other part is: its error
+        solid_a, solid_b = self.asm.parts[a].solid, self.asm.parts[b].solid
+        limit = 2 * (solid_a ^ solid_b).volume() + 0.01
+        astray_a = [(h ^ solid_b).volume() > limit for h in hulls_a]
+        astray_b = [(h ^ solid_a).volume() > limit for h in hulls_b]
         out = []
         for i, sa in enumerate(hulls_a):
             for j, sb in enumerate(hulls_b):
                 common = (sa ^ sb).volume() if _boxes_meet(box_a[i], box_b[j], np.zeros(3)) else 0.0
-                if common > 1e-6 and common > PASSING * min(sa.volume(), sb.volume()):
+                if common > 1e-6 and (common > PASSING * min(sa.volume(), sb.volume()) or astray_a[i] or astray_b[j]):
                     out.append((i, j))
-                    continue
-                for shift in shifts:
-                    if _boxes_meet(box_a[i], box_b[j], shift) and (sa ^ sb.translate(shift.tolist())).volume() > 1e-6:
-                        out.append((i, j))
-                        break
+                elif travel > 0 and _boxes_meet(box_a[i], box_s[j], np.zeros(3)) and (sa ^ hulls_swept[j]).volume() > 1e-6:
+                    out.append((i, j))
         return out
 
     # --- welding --------------------------------------------------------------------

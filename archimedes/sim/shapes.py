@@ -9,7 +9,20 @@ accuracy decides whether a 0.01 mm fit can be resolved at all. So, in this order
   is decomposed exactly: each slab's cross-section (a manifold3d slice) is
   triangulated and the triangles merged into convex polygons (Hertel-Mehlhorn), each
   extruded over the slab. No material is added or lost, so holes keep their size;
-* anything else goes to pybullet's **V-HACD**, which approximates.
+* a **terrain**, a solid on a flat bottom whose every other face looks up or is a
+  wall (a cradle with its seat, a nest, a dome on a base), is decomposed exactly too:
+  the prisms under its upward faces, each plane's faces merged into convex polygons;
+* anything else is cut into **slabs** at the levels of its faces across its fits'
+  axis, or across the design's vertical if it has no fit hole (a slot's floor, a
+  shoulder: where a part rests), and each slab is decomposed by itself, exactly if
+  it is a prism and by pybullet's **V-HACD** otherwise, which approximates. A seat
+  is then exact, where a piece across it would stand a part on whatever V-HACD made
+  of the material above;
+* a part with no face across that axis inside it goes to V-HACD whole.
+
+Every V-HACD piece is shrunk to the hull of the material it covers (in its slab), one
+hull per connected lump of it: V-HACD's voxels stand a piece off the surface it
+approximates (by 0.08 mm on a 12 mm hook), and a floor that high props its part.
 
 The pieces are in the part's body frame: the design frame moved to the centre of mass.
 """
@@ -43,7 +56,7 @@ class Pieces:
     Qhull refuses it."""
 
     hulls: tuple[np.ndarray, ...]
-    method: str                   # "convex", "prisms" or "vhacd"
+    method: str                   # "convex", "prisms", "terrain", "slabs" or "vhacd"
 
     def __post_init__(self):
         object.__setattr__(self, "hulls", tuple(h for h in self.hulls if _spans_volume(h)))
@@ -86,7 +99,106 @@ def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, s
         pieces = _prism_stack(mesh, solid, axis, fit_holes, others, exact_holes)
         if pieces is not None:
             return Pieces(tuple(p - center for p in pieces), "prisms")
-    return Pieces(tuple(p - center for p in _vhacd(mesh, work_dir)), "vhacd")
+    # slabs across the fits' axis, or across the vertical: where a part rests
+    pieces = _terrain(mesh)
+    if pieces is not None:
+        return Pieces(tuple(p - center for p in pieces), "terrain")
+    pieces = _slab_stack(mesh, solid, axes[0] if fit_holes else 2, work_dir, fit_holes, others, exact_holes)
+    if pieces is not None:
+        return Pieces(tuple(p - center for p in pieces), "slabs")
+    return Pieces(tuple(p - center for p in _shrunk(_vhacd(mesh, work_dir), solid)), "vhacd")
+
+
+def _terrain(mesh) -> list[np.ndarray] | None:
+    """Exact convex pieces if ``mesh`` is a height field over a flat bottom (along z):
+    the prism under each convex polygon of each plane of its upward faces."""
+    import manifold3d as mf
+
+    n, v = mesh.face_normals, mesh.vertices
+    bottom = float(v[:, 2].min())
+    down, up = n[:, 2] < -1e-6, n[:, 2] > 1e-6
+    if not up.any() or not np.all(n[down, 2] < -1 + 1e-6) or np.ptp(v[mesh.faces[down]][..., 2]) > 1e-6 \
+            or abs(float(v[mesh.faces[down]][..., 2].min()) - bottom) > 1e-6:
+        return None
+    # the upward faces by plane: unit normal and offset, rounded
+    d = np.einsum("ij,ij->i", n, v[mesh.faces[:, 0]])
+    keys = np.round(np.c_[n, d], 5)
+    out = []
+    for key in np.unique(keys[up], axis=0):
+        group = np.flatnonzero(up & np.all(keys == key, axis=1))
+        nx, ny, nz, off = n[group[0]].tolist() + [float(d[group[0]])]
+        region = mf.CrossSection.batch_boolean(
+            [mf.CrossSection([_ccw(v[t][:, :2]).tolist()]) for t in mesh.faces[group]], mf.OpType.Add)
+        polys = [np.asarray(p, float) for p in region.to_polygons()]
+        if not polys:
+            continue
+        for poly in convex_polygons(polys):
+            top = (off - nx * poly[:, 0] - ny * poly[:, 1]) / nz
+            out.append(np.concatenate([np.c_[poly, np.full(len(poly), bottom)], np.c_[poly, top]]))
+    return out
+
+
+def _ccw(tri: np.ndarray) -> np.ndarray:
+    return tri if _signed_area(tri) >= 0 else tri[::-1]
+
+
+MIN_SLAB_MM = 0.05     # levels closer than this are one (a face split by the export)
+MAX_SLABS = 12         # more levels than this: the largest faces' levels are kept
+
+
+def _slab_stack(mesh, solid, axis: int, work_dir, fit_holes, others, exact_holes: bool) -> list[np.ndarray] | None:
+    """Pieces slab by slab between the levels of the mesh's faces across design
+    ``axis``; ``None`` if it has no such face inside its extent."""
+    import trimesh
+
+    n = mesh.face_normals[:, axis]
+    across = np.abs(n) > 1 - 1e-6
+    lo, hi = float(mesh.vertices[:, axis].min()), float(mesh.vertices[:, axis].max())
+    level = mesh.triangles_center[across][:, axis]
+    area = mesh.area_faces[across]
+    inside = (level > lo + MIN_SLAB_MM) & (level < hi - MIN_SLAB_MM)
+    levels: list[tuple[float, float]] = []               # (level, area of its faces)
+    for z, a in sorted(zip(level[inside].tolist(), area[inside].tolist())):
+        if levels and z - levels[-1][0] < MIN_SLAB_MM:
+            levels[-1] = (levels[-1][0], levels[-1][1] + a)
+        else:
+            levels.append((z, a))
+    if not levels:
+        return None
+    kept = sorted(z for z, _ in sorted(levels, key=lambda la: (-la[1], la[0]))[:MAX_SLABS])
+    normal = np.eye(3)[axis]
+    cuts = [lo, *kept, hi]
+    out = []
+    for z0, z1 in zip(cuts[:-1], cuts[1:]):
+        slab = solid.trim_by_plane(normal.tolist(), z0).trim_by_plane((-normal).tolist(), -z1)
+        if slab.is_empty():
+            continue
+        m = slab.to_mesh()
+        part = trimesh.Trimesh(np.asarray(m.vert_properties, float)[:, :3], np.asarray(m.tri_verts), process=False)
+        hull = part.convex_hull
+        if hull.volume - abs(part.volume) <= 1e-6 * max(hull.volume, 1e-12):
+            out.append(np.asarray(hull.vertices))
+            continue
+        prisms = _prism_stack(part, slab, axis, fit_holes, others, exact_holes)
+        if prisms is not None:
+            out += prisms
+            continue
+        out += _shrunk(_vhacd(part, work_dir), slab)
+    return out
+
+
+def _shrunk(hulls: list[np.ndarray], solid) -> list[np.ndarray]:
+    """Each of ``hulls`` (V-HACD's, of ``solid``) made the hull of the material it
+    covers, one per connected piece of it: never larger than V-HACD's hull (whose voxels
+    stand it off the surface), and never across a gap between two pieces of material."""
+    import manifold3d as mf
+
+    out = []
+    for h in hulls:
+        for c in (solid ^ mf.Manifold.hull_points(h.tolist())).decompose():
+            if c.volume() > 1e-6:
+                out.append(np.asarray(c.hull().to_mesh().vert_properties, float)[:, :3])
+    return out
 
 
 def _prism_stack(mesh, solid, axis: int, fit_holes, others, exact_holes: bool = False) -> list[np.ndarray] | None:
