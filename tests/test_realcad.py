@@ -20,11 +20,6 @@ IN_LIBRARY = {"00014", "00077", "00255", "00437"}
 PAIRS = {p: (f"automate_{p}" if p in IN_LIBRARY else str(DATA / f"{p}.glb")) for p in sorted(TRUTH)}
 FACTORY = {"round_tight": "factory_round", "round_loose": "parts_library/factory_round/loose.yaml",
            "rect_tight": "factory_rect", "rect_loose": "parts_library/factory_rect/loose.yaml"}
-# Known failures in the simulated cell, each with what goes wrong (issue 17 stays open
-# on them). strict: a pair that starts to pass must be moved out of this list.
-SIM_FAILS = {
-    "00143": "the plug stands on its one thin leg in the tray and tilts before it is picked: the gripper closes on nothing",
-}
 FREE_MM = 1.0        # fit.free_mm: a part is free of its mate this far clear of it
 
 
@@ -76,9 +71,7 @@ def test_the_program_starts_the_guarded_move_the_engagement_above_the_seat(pair,
 
 
 @pytest.mark.parametrize("pair", sorted(PAIRS))
-def test_every_pair_assembles_in_the_cell(pair, planned, request):
-    if pair in SIM_FAILS:
-        request.applymarker(pytest.mark.xfail(reason=SIM_FAILS[pair], strict=True))
+def test_every_pair_assembles_in_the_cell(pair, planned):
     _, _, program = planned(PAIRS[pair])
     result = archimedes.simulate_program(program, frames=False)
     assert result.ok, result.verdict

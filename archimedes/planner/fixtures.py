@@ -84,9 +84,10 @@ SEAT_MIN_MM = 0.05   # mm: the underside within this of its lowest point is the 
 FOOT_SHARE = 0.25    # a foot this share of the hull's outline stands the part: no seat
 
 
-def _seat(solid: mf.Manifold, table: float, height: float) -> mf.Manifold:
-    """The material between the table and ``solid``'s convex hull (up frame), within
-    the hull's outline and below ``table + height``: empty for a part on a flat foot."""
+def seat(solid: mf.Manifold, table: float, height: float) -> mf.Manifold:
+    """The material between the table (at z ``table``) and ``solid``'s convex hull (z up),
+    within the hull's outline and below ``table + height``; empty for a part that
+    stands on a foot, or off the table. A cradle's, and a kit hole's in the cell."""
     hull = solid.hull()
     pts = np.asarray(hull.to_mesh().vert_properties, float)[:, :3]
     top = table + height
@@ -140,7 +141,7 @@ def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> 
         return None
     sil = s.project()
     ring = sil.offset(CLEARANCE + WALL, mf.JoinType.Round) - sil.offset(CLEARANCE, mf.JoinType.Round)
-    sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table)) + _seat(s, table, height)
+    sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table)) + seat(s, table, height)
     solid = _apply(sleeve, back)
     for other in asm.names:
         if (solid ^ asm.parts[other].solid).volume() > 1e-3:

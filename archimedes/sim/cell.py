@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..modeler.press import press_of
+from ..planner.fixtures import seat
 from ..optional import pybullet, quiet_stdout
 from ..resources import data_dir
 from ..transforms import apply
@@ -222,20 +223,23 @@ class Cell:
                                    (0.32, 0.40, 0.50), lift=0.3)
         # kit holes: a collar round each part the grasp planner put in a hole, 0.2 mm
         # clear of its silhouette and a quarter of its height tall (2 to 15 mm): it keeps
-        # a tall, narrow part standing, where it is meant to be
-        kit = None
+        # a tall, narrow part standing, where it is meant to be; a part on no foot of
+        # its own (a plug on one thin leg under an offset body) rests on a seat too
+        collars, seats = [], []
         for name, g in comp.grasps.items():
             if not g.kit_hole:
                 continue
-            foot = self._tray_pose(name)
-            sil = _silhouette_at(self.asm.parts[name], foot)
+            solid = _at(self.asm.parts[name], self._tray_pose(name))
+            sil = solid.project()
             ring = sil.offset(2.2, mf.JoinType.Round) - sil.offset(0.2, mf.JoinType.Round)
-            height = float(np.ptp(apply(foot, self.asm.parts[name].design_vertices)[:, 2]))
-            solid = mf.Manifold.extrude(ring, min(max(0.25 * height, 2.0), 15.0))
-            kit = solid if kit is None else kit + solid
-        if kit is not None:
-            v, f = manifold_to_arrays(kit)
-            self._static_solid(v, f, (0.20, 0.26, 0.33))
+            lo, hi = solid.bounding_box()[2], solid.bounding_box()[5]
+            height = min(max(0.25 * (hi - lo), 2.0), 15.0)
+            collars.append(mf.Manifold.extrude(ring, height))
+            seats.append(seat(solid, 0.0, height))
+        for kit in (collars, [s for s in seats if not s.is_empty()]):
+            if kit:                  # the seats apart: the collars stay a stack of prisms
+                v, f = manifold_to_arrays(mf.Manifold.batch_boolean(kit, mf.OpType.Add))
+                self._static_solid(v, f, (0.20, 0.26, 0.33))
         self.fixtures = {}
         for fx in comp.plan.fixtures:
             if fx.vertices is None:
@@ -900,7 +904,6 @@ def revolution_axis(vertices: np.ndarray, com: np.ndarray) -> np.ndarray | None:
     return None
 
 
-def _silhouette_at(part, frame):
-    """The top-view outline of the part at ``frame`` (cell x, y), a CrossSection."""
-    solid = part.solid.transform([list(map(float, r)) for r in frame[:3, :4]])
-    return solid.project()
+def _at(part, frame):
+    """The part's solid at ``frame`` (cell)."""
+    return part.solid.transform([list(map(float, r)) for r in frame[:3, :4]])
