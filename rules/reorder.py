@@ -17,6 +17,13 @@ class Reordering(RuleSet):
         not when the sequence is inverted (the assembly put together upside down)."""
         self.record(Reorder(step=s, kind="invert", cause=f"{p} through the table"))
 
+    @Rule(Infeasible(step=MATCH.s, kind="toppling", part=MATCH.p),
+          Orientation(value="upright"), salience=-5)
+    def reorder_invert_for_toppling(self, s, p):
+        """A part that topples upright may stand when the sequence is inverted: on its
+        other end, or held by the part that becomes the base."""
+        self.record(Reorder(step=s, kind="invert", cause=f"{p} topples upright"))
+
     @Rule(Infeasible(step=MATCH.s, kind=MATCH.k, part=MATCH.p),
           TEST(lambda k: k in ("toppling", "unsupported")), salience=-5)
     def reorder_unstable_later(self, s, k, p):

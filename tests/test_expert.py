@@ -54,7 +54,8 @@ def test_toppling_when_a_pin_stands_alone(wheel):
     assert kinds(ev) == ["toppling"] and ev.failure.step == 0
     assert "height/diameter 2.93" in ev.failure.infeasible[0]["reason"] or \
         "height/diameter 2.94" in ev.failure.infeasible[0]["reason"]
-    assert {"kind": "latest", "target": "pin_1"}.items() <= ev.failure.reorders[0].items()
+    # later (another part may hold it), or the sequence inverted
+    assert {(r["kind"], r["target"]) for r in ev.failure.reorders} == {("latest", "pin_1"), ("invert", "")}
 
 
 def test_weld_alignment_shift_and_weld_before_pins(wheel):

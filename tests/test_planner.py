@@ -275,3 +275,16 @@ def test_a_part_on_a_rounded_underside_gets_a_seat_in_its_cradle():
     footed = load_assembly(str(data / "00537.glb"))
     sleeve = design_cradle(footed, "socket", (0.0, 0.0, 1.0), 0.0).solid()
     assert footed.parts["socket"].solid.min_gap(sleeve, 1.0) == pytest.approx(CLEARANCE, abs=0.05)
+
+
+def test_only_the_rules_invert_a_plan():
+    """00077's socket topples upright; a rule asks for the inverted sequence and gets it.
+    With the invert rules disabled the controller never inverts: it designs a cradle."""
+    asm = load_assembly("automate_00077")
+    plan = plan_assembly(asm)
+    assert plan.orientation.name == "inverted"
+    assert "inverted, as the reorder rules asked: socket topples upright" in plan.explanation
+    invert_rules = ("reorder_invert_for_support", "reorder_invert_for_entry", "reorder_invert_for_toppling")
+    upright = plan_assembly(asm, disabled=invert_rules)
+    assert upright.orientation.name == "upright"
+    assert [fx.kind for fx in upright.fixtures] == ["cradle"]

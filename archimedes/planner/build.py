@@ -178,13 +178,15 @@ def order_explanation(outcome) -> list[str]:
         seen.setdefault(f["kind"], f)
         count[f["kind"]] = count.get(f["kind"], 0) + 1
     lines = []
+    if outcome.inversions:
+        lines.append(f"inverted, as the reorder rules asked: {'; '.join(outcome.inversions[:3])}")
     for kind in sorted(seen):
         f = seen[kind]
         lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")
     for fx in outcome.fixtures:
         if fx.kind == "nest":
-            lines.append(f"fixture {fx.name}: no order avoids parts through the support surface, upright "
-                         f"or inverted; its pockets take {', '.join(sorted(fx.pockets))}")
+            lines.append(f"fixture {fx.name}: no order avoids parts through the support surface in the "
+                         f"orientations tried; its pockets take {', '.join(sorted(fx.pockets))}")
         else:
             lines.append(f"fixture {fx.name}: holds {', '.join(fx.holds)} upright, which would topple")
     if outcome.first_cost is not None and outcome.best_cost is not None and outcome.best_cost < outcome.first_cost:

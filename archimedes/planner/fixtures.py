@@ -24,6 +24,7 @@ import manifold3d as mf
 import numpy as np
 
 from ..model.csg import arrays_to_manifold, manifold_to_arrays
+from ..modeler.seat import seat
 from ..transforms import rotation_between
 
 CLEARANCE = 0.5      # mm round a part in a pocket or a cradle: a part lowered in straight
@@ -78,28 +79,6 @@ def _to_frame(up) -> np.ndarray:
 
 def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
     return solid.transform([list(map(float, row)) for row in m[:3, :4]])
-
-
-SEAT_MIN_MM = 0.05   # mm: the underside within this of its lowest point is the part's foot
-FOOT_SHARE = 0.25    # a foot this share of the hull's outline stands the part: no seat
-
-
-def seat(solid: mf.Manifold, table: float, height: float) -> mf.Manifold:
-    """The material between the table (at z ``table``) and ``solid``'s convex hull (z up),
-    within the hull's outline and below ``table + height``; empty for a part that
-    stands on a foot, or off the table. A cradle's, and a kit hole's in the cell."""
-    hull = solid.hull()
-    pts = np.asarray(hull.to_mesh().vert_properties, float)[:, :3]
-    top = table + height
-    if pts[:, 2].min() - table > SEAT_MIN_MM:
-        return mf.Manifold()                        # it stands off the table: the sleeve's to hold
-    foot = solid.trim_by_plane((0.0, 0.0, -1.0), -(table + SEAT_MIN_MM)).project().area()
-    if foot >= FOOT_SHARE * hull.project().area():
-        return mf.Manifold()                        # it stands on a foot
-    above = mf.Manifold.hull_points(np.concatenate([pts, pts + [0.0, 0.0, top - pts[:, 2].min() + 1.0]]).tolist())
-    block = mf.Manifold.extrude(hull.project(), height).translate((0, 0, table))
-    seat = block - above
-    return mf.Manifold() if seat.is_empty() else seat
 
 
 def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate") -> FixtureDesign:

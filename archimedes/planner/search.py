@@ -6,8 +6,10 @@ steers the search: their reorder suggestions raise (earliest) or lower (latest) 
 priority of items, or ask for the inverted orientation. The search backtracks over the
 tree of prefixes and remembers every state (orientation, fixtures, the part on the
 table, the set of items placed) from which no plan exists, so no state is explored
-twice. The ladder, cheapest first: upright; inverted; then fixtures designed for the
-infeasibilities met (nest plate, cradles); then a split into two subassemblies.
+twice. The ladder, cheapest first: upright; inverted, when a rule asked for it (the
+reorder rules' ``invert``: disable them and no plan is ever inverted); then fixtures
+designed for the infeasibilities met (nest plate, cradles); then a split into two
+subassemblies.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ class SearchOutcome:
     solutions: int = 0
     seconds: float = 0.0
     failures: list[dict] = field(default_factory=list)
+    inversions: list[str] = field(default_factory=list)     # why the rules asked to invert
 
 
 class Controller:
@@ -153,7 +156,9 @@ class Controller:
                 if not step.feasible:
                     out.failures.extend(step.infeasible)
                     for r in step.reorders:
-                        if r["kind"] == "earliest" and r["target"]:
+                        if r["kind"] == "invert" and r["cause"] not in out.inversions:
+                            out.inversions.append(r["cause"])
+                        elif r["kind"] == "earliest" and r["target"]:
                             hint[r["target"]] = hint.get(r["target"], 0.0) - 1000.0
                         elif r["kind"] == "latest" and r["target"]:
                             hint[r["target"]] = hint.get(r["target"], 0.0) + 1000.0
@@ -176,20 +181,25 @@ class Controller:
         return out
 
     def ladder(self, optimise: bool = True) -> SearchOutcome:
-        """Upright, inverted, then with fixtures for the infeasibilities met."""
-        tried = []
-        for orientation in ("+z", "-z"):
-            outcome = self.search(orientation, (), optimise)
-            tried.append(outcome)
-            if outcome.sequence is not None:
-                return outcome
+        """Upright; inverted, if the rules asked for it (a ``Reorder(kind="invert")``);
+        then with fixtures for the infeasibilities met."""
+        tried = [self.search("+z", (), optimise)]
+        if tried[0].sequence is not None:
+            return tried[0]
+        if tried[0].inversions:
+            tried.append(self.search("-z", (), optimise))
+            tried[-1].inversions = tried[0].inversions
+            if tried[-1].sequence is not None:
+                return tried[-1]
         failures = [f for o in tried for f in o.failures]
-        for orientation, outcome in zip(("+z", "-z"), tried):
+        for outcome in tried:
+            orientation = outcome.orientation
             fixtures = self.design_fixtures(orientation, [f for f in outcome.failures])
             if not fixtures:
                 continue
             fixed = self.search(orientation, fixtures, optimise)
             fixed.nodes += sum(o.nodes for o in tried)
+            fixed.inversions = outcome.inversions if orientation == "-z" else []
             if fixed.sequence is not None:
                 return fixed
             failures += fixed.failures

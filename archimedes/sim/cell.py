@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ..modeler.press import press_of
-from ..planner.fixtures import seat
+from ..modeler.seat import seat
 from ..optional import pybullet, quiet_stdout
 from ..resources import data_dir
 from ..transforms import apply
