@@ -189,7 +189,8 @@ def cmd_plan(args) -> int:
     if args.out and not str(args.out).endswith((".yaml", ".yml", ".json")):
         raise InputError("the plan is written as .yaml or .json", args.out)
     plan = plan_assembly(asm, params, dirs, disabled, args.budget, split=split, ask=ask,
-                         discovery=not args.no_discovery, open_modeler=_modeler_opener(args))
+                         discovery=not args.no_discovery, open_modeler=_modeler_opener(args),
+                         workcell=args.workcell)
     if args.out:
         plan = plan.to_file(args.out)
     print(plan.text(args.explain))
@@ -489,6 +490,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--interactive", action="store_true", help="ask at the terminal for a split when one is needed")
     p.add_argument("--no-discovery", action="store_true", help="do not split into subassemblies automatically")
     p.add_argument("--budget", type=int, metavar="N", help="steps to try in search of a cheaper plan")
+    workcell_option(p)
     modeler_option(p)
     rule_options(p)
     p.set_defaults(func=cmd_plan)

@@ -129,14 +129,20 @@ class SimulationResult:
 
 
 def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), budget: int | None = None,
-                  clock: StageClock | None = None, **options):
-    """Stages 2 to 4: the relations, the rules and the planner. Returns the
+                  clock: StageClock | None = None, workcell=None, **options):
+    """Stages 2 to 4: the relations, the rules and the planner, for ``workcell`` (a
+    :class:`~archimedes.compiler.workcell.Workcell`, a path, or the default), whose
+    robot's approach cone decides which steps can be made. Returns the
     :class:`~archimedes.planner.plan.Plan`; ``options`` as
     :func:`archimedes.planner.planning.plan_assembly` takes them (``split``, ``ask``,
     ``discovery``, ``open_modeler``)."""
+    from .compiler.workcell import load_workcell
     from .planner.planning import plan_assembly as plan
 
-    return plan(asm, params, rule_dirs, disabled, budget, clock=clock, **options)
+    # the planner asks the workcell which way its robot can move a part
+    cell = workcell if workcell is not None and not isinstance(workcell, (str, Path)) else load_workcell(workcell)
+    return plan(asm, params, rule_dirs, disabled, budget, clock=clock, approach_cone_deg=cell.approach_cone_deg,
+                **options)
 
 
 def compile_plan(plan, asm, workcell=None, targets=None, out=None, params: dict | None = None, modeler=None,
@@ -201,7 +207,8 @@ def plan_and_compile(asm, out, params: dict, rule_dirs=(), disabled=(), budget: 
         modelers[a.name] = ManifoldModeler(a)
         return modelers[a.name]
 
-    plan = plan_assembly(asm, params, rule_dirs, disabled, budget, clock=clock, open_modeler=open_modeler)
+    plan = plan_assembly(asm, params, rule_dirs, disabled, budget, clock=clock, open_modeler=open_modeler,
+                         workcell=cell)
     plan = plan.to_file(Path(out) / "plan.yaml")
     program = None
     if targets:

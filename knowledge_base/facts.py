@@ -92,7 +92,9 @@ class Fit(Fact):
 
 class Entry(Fact):
     """At ``step`` the new part can come into place along ``direction`` (its approach);
-    ``from_above`` says the approach points down in the world (a SCARA can do it)."""
+    ``from_above`` says the approach points down in the world, within the workcell's
+    ``robot.approach_cone_deg`` of straight down: the robot can do it (a SCARA, only
+    straight down)."""
 
     step = Field(int, mandatory=True)
     part = Field(str, mandatory=True)

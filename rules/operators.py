@@ -57,10 +57,12 @@ class Operators(RuleSet):
     @Rule(State(step=MATCH.s, kind="part", new=MATCH.p),
           NOT(Entry(step=MATCH.s, part=MATCH.p, from_above=True)), salience=20)
     def operators_no_entry(self, s, p):
-        """A part can only be brought in from above: when every approach from above is
-        blocked by the parts already placed, the step cannot be done in this orientation."""
+        """A part can only be brought in from above (within the workcell's approach cone of
+        straight down: a SCARA's is 0): when every such approach is blocked by the parts
+        already placed, or it has none, the step cannot be done in this orientation."""
         self.record(Infeasible(step=s, kind="no_entry", part=p, reason=(
-            f"{p} cannot come in from above: the parts already placed block every such approach")))
+            f"{p} cannot come in from above: the parts already placed block every such approach, "
+            "or it goes in along no direction the robot can move it")))
 
     @Rule(AS.first << Operator(last_step=MATCH.l, kind=MATCH.k1, signature=MATCH.g,
                                direction=MATCH.d, parts=MATCH.ps1, base=MATCH.b1),

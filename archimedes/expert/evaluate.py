@@ -93,12 +93,12 @@ class Evaluator:
     """Runs the rules over candidate sequences of one assembly."""
 
     def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict | None = None,
-                 rule_dirs=(), disabled=(), fixtures=()):
+                 rule_dirs=(), disabled=(), fixtures=(), approach_cone_deg: float = 0.0):
         self.asm, self.rel, self.modeler = assembly, relations, modeler
         self._engine = None
         self.params = params or load_params()
         self.rule_dirs, self.disabled = tuple(rule_dirs), tuple(disabled)
-        self.state = StateFacts(assembly, relations, modeler, self.params, fixtures)
+        self.state = StateFacts(assembly, relations, modeler, self.params, fixtures, approach_cone_deg)
 
     @property
     def fixtures(self) -> tuple:

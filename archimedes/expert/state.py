@@ -26,8 +26,11 @@ ORIENTATION_NAMES = {"+z": "upright", "-z": "inverted"}
 class StateFacts:
     """The facts of one assembly's candidate states, under the planner's fixtures."""
 
-    def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict, fixtures=()):
+    def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict, fixtures=(),
+                 approach_cone_deg: float = 0.0):
         self.asm, self.rel, self.modeler, self.params = assembly, relations, modeler, params
+        # the workcell's robot moves parts within this of straight down (0.01 deg: rounding)
+        self.from_above = float(np.cos(np.radians(approach_cone_deg + 0.01)))
         self.fixtures = tuple(fixtures)
         self.limits = model_tolerances()
         self._fits: dict[tuple, object] = {}       # (part, other, way out) -> its fit or None
@@ -108,7 +111,7 @@ class StateFacts:
         for d in ways_out:
             approach = tuple(0.0 - x for x in d)
             facts.append(Entry(step=step, part=p, direction=approach,
-                               from_above=bool(np.dot(approach, up) <= -0.9)))
+                               from_above=bool(np.dot(approach, up) <= -self.from_above)))
         # fits with placed parts: guided by them along a way out (any profile)
         fits: dict[tuple[str, bool], list[str]] = {}
         for d in ways_out:

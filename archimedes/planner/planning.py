@@ -16,11 +16,12 @@ from .plan import Plan
 from .search import Controller, PlanningError
 
 
-def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldModeler, clock=None):
+def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldModeler, clock=None,
+                approach_cone_deg: float = 0.0):
     with stage_of(clock)("relations"):
         modeler = open_modeler(asm)
         rel = analyze(asm, modeler)
-    ev = Evaluator(asm, rel, modeler, params, rule_dirs, disabled)
+    ev = Evaluator(asm, rel, modeler, params, rule_dirs, disabled, approach_cone_deg=approach_cone_deg)
     sig = {p: asm.parts[p].signature for p in asm.names}
 
     def cost_fn(step_ops, orientation, fixtures):
@@ -32,7 +33,8 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
 
 def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disabled=(),
                   budget: int | None = None, split=None, ask=None, discovery: bool = True,
-                  open_modeler=ManifoldModeler, clock: StageClock | None = None) -> Plan:
+                  open_modeler=ManifoldModeler, clock: StageClock | None = None,
+                  approach_cone_deg: float = 0.0) -> Plan:
     """Plan ``asm``: the :class:`~archimedes.planner.plan.Plan`, with the geometry of
     the fixtures it designed.
 
@@ -44,7 +46,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     """
     params = params or load_params()
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
-    ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock)
+    ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock, approach_cone_deg)
     with stage_of(clock)("plan"):
         if any(g.kind == "interlocked" for g in rel.groups):
             raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
