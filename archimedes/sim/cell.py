@@ -38,7 +38,7 @@ from ..resources import data_dir
 from ..transforms import apply
 from ..viz.colors import part_color
 from ..model.grasping import top_point
-from .shapes import FitHole, convex_pieces
+from .shapes import MAX_PIECES, FitHole, convex_pieces
 
 S = 0.1                    # cm per mm
 G = 9810.0 * S             # gravity, cm/s^2
@@ -48,7 +48,6 @@ INERTIA_FLOOR = 2.0        # g mm^2, see Cell._inertia_floor
 ENGAGE_ABOVE_MM = 0.5      # a peg this close above its hole's mouth engages (a decomposed hull
                            # may stand proud of the mesh by a tenth of a mm and touch first)
 PASSING = 0.05             # of the smaller piece: less in common is a seat touching, not a pass
-MAX_PIECES = 128           # pybullet keeps a body's base and at most 127 links
 GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
 
 

@@ -99,14 +99,19 @@ def convex_pieces(vertices: np.ndarray, faces: np.ndarray, center: np.ndarray, s
         pieces = _prism_stack(mesh, solid, axis, fit_holes, others, exact_holes)
         if pieces is not None:
             return Pieces(tuple(p - center for p in pieces), "prisms")
-    # slabs across the fits' axis, or across the vertical: where a part rests
+    # a moving part is one body (a fixed solid is split across bodies): a method that
+    # makes more pieces than a body holds gives way to the next
+    limit = None if others is None else MAX_PIECES
     pieces = _terrain(mesh)
-    if pieces is not None:
+    if pieces is not None and (limit is None or len(pieces) <= limit):
         return Pieces(tuple(p - center for p in pieces), "terrain")
+    # slabs across the fits' axis, or across the vertical: where a part rests
     pieces = _slab_stack(mesh, solid, axes[0] if fit_holes else 2, work_dir, fit_holes, others, exact_holes)
-    if pieces is not None:
+    if pieces is not None and (limit is None or len(pieces) <= limit):
         return Pieces(tuple(p - center for p in pieces), "slabs")
-    return Pieces(tuple(p - center for p in _shrunk(_vhacd(mesh, work_dir), solid)), "vhacd")
+    raw = _vhacd(mesh, work_dir)
+    pieces = _shrunk(raw, solid)
+    return Pieces(tuple(p - center for p in (pieces if limit is None or len(pieces) <= limit else raw)), "vhacd")
 
 
 def _terrain(mesh) -> list[np.ndarray] | None:
@@ -117,7 +122,7 @@ def _terrain(mesh) -> list[np.ndarray] | None:
     n, v = mesh.face_normals, mesh.vertices
     bottom = float(v[:, 2].min())
     down, up = n[:, 2] < -1e-6, n[:, 2] > 1e-6
-    if not up.any() or not np.all(n[down, 2] < -1 + 1e-6) or np.ptp(v[mesh.faces[down]][..., 2]) > 1e-6 \
+    if not up.any() or not down.any() or not np.all(n[down, 2] < -1 + 1e-6) or np.ptp(v[mesh.faces[down]][..., 2]) > 1e-6 \
             or abs(float(v[mesh.faces[down]][..., 2].min()) - bottom) > 1e-6:
         return None
     # the upward faces by plane: unit normal and offset, rounded
@@ -142,6 +147,7 @@ def _ccw(tri: np.ndarray) -> np.ndarray:
     return tri if _signed_area(tri) >= 0 else tri[::-1]
 
 
+MAX_PIECES = 128       # pybullet keeps a body's base and at most 127 links
 MIN_SLAB_MM = 0.05     # levels closer than this are one (a face split by the export)
 MAX_SLABS = 12         # more levels than this: the largest faces' levels are kept
 
