@@ -128,6 +128,14 @@ class SimulationResult:
     files: list[str]
 
 
+def _workcell(workcell):
+    """A :class:`~archimedes.compiler.workcell.Workcell` as given, or loaded from a path
+    (``None``: ``knowledge_base/workcell.yaml``)."""
+    from .compiler.workcell import load_workcell
+
+    return workcell if workcell is not None and not isinstance(workcell, (str, Path)) else load_workcell(workcell)
+
+
 def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), budget: int | None = None,
                   clock: StageClock | None = None, workcell=None, **options):
     """Stages 2 to 4: the relations, the rules and the planner, for ``workcell`` (a
@@ -136,11 +144,10 @@ def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), bu
     :class:`~archimedes.planner.plan.Plan`; ``options`` as
     :func:`archimedes.planner.planning.plan_assembly` takes them (``split``, ``ask``,
     ``discovery``, ``open_modeler``)."""
-    from .compiler.workcell import load_workcell
     from .planner.planning import plan_assembly as plan
 
     # the planner asks the workcell which way its robot can move a part
-    cell = workcell if workcell is not None and not isinstance(workcell, (str, Path)) else load_workcell(workcell)
+    cell = _workcell(workcell)
     return plan(asm, params, rule_dirs, disabled, budget, clock=clock, approach_cone_deg=cell.approach_cone_deg,
                 **options)
 
@@ -155,12 +162,11 @@ def compile_plan(plan, asm, workcell=None, targets=None, out=None, params: dict 
 
     from .compiler.compile import compile_plan as compile_
     from .compiler.skeleton import registry
-    from .compiler.workcell import load_workcell
     from .expert.evaluate import load_params
     from .modeler import ManifoldModeler
 
     params = params or load_params()
-    cell = workcell if workcell is not None and not isinstance(workcell, (str, Path)) else load_workcell(workcell)
+    cell = _workcell(workcell)
     modeler = modeler or ManifoldModeler(asm)
     targets = sorted(registry(extra_target_dirs)) if targets is None else list(targets)
     with tempfile.TemporaryDirectory(prefix="archimedes-compile-") as scratch:

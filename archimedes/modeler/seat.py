@@ -31,5 +31,5 @@ def seat(solid: mf.Manifold, table: float, height: float) -> mf.Manifold:
         return mf.Manifold()                        # it stands on a foot
     above = mf.Manifold.hull_points(np.concatenate([pts, pts + [0.0, 0.0, top - pts[:, 2].min() + 1.0]]).tolist())
     block = mf.Manifold.extrude(hull.project(), height).translate((0, 0, table))
-    seat = block - above
-    return mf.Manifold() if seat.is_empty() else seat
+    under = block - above
+    return mf.Manifold() if under.is_empty() else under

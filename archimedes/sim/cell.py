@@ -702,7 +702,7 @@ class Cell:
             tilt = math.degrees(math.acos(min(1.0, abs(float((mm_[:3, :3] @ f.axis) @ axis_o)))))
             if lateral > capture + f.clearance or tilt > max_tilt:
                 continue                  # it will meet the rim: the contacts decide
-            self._engage(f, name, other, rel - axial * axis_o, tilt, axial)
+            self._engage(f, name, other, rel - axial * axis_o, tilt, axial, capture)
 
     def _fit_offset(self, f: Fit, name: str):
         """Where fit ``f``'s axis is now on its part ``name`` (the carried one) against
@@ -723,11 +723,12 @@ class Cell:
         m = self.design_frame_of(name)
         return bool(np.linalg.norm(m[:3, 3] - self.parts[name].tray[:3, 3]) > 5.0)
 
-    def _engage(self, f: Fit, moving: str, other: str, offset: np.ndarray, tilt: float, axial: float):
+    def _engage(self, f: Fit, moving: str, other: str, offset: np.ndarray, tilt: float, axial: float,
+                capture: float):
         """Make the fit a joint. The compliance takes up the carried part's ``offset``
-        from the axis and its tilt (within the RCC's range), and the tool's hold moves
-        with it, so nothing is dragged. ``axial`` is how far (mm, along the fit's axis)
-        the carried part is from its seat: the travel left."""
+        from the axis and its tilt (within the RCC's range, ``capture`` mm across), and
+        the tool's hold moves with it, so nothing is dragged. ``axial`` is how far (mm,
+        along the fit's axis) the carried part is from its seat: the travel left."""
         from ..transforms import rotation_between
 
         p = self.p
@@ -750,8 +751,7 @@ class Cell:
             self.held = (name, cons, hold)
             self.set_tcp(*self.tcp_pose, joints=self.joints)
         way_out = f.axis if axial >= 0 else -f.axis           # the carried part's, design frame
-        reach = float(self.cell.data.get("compliance", {}).get("capture_mm", 0.25)) + f.clearance
-        for i, j in self._passing_pieces(other, moving, way_out, abs(axial), reach):
+        for i, j in self._passing_pieces(other, moving, way_out, abs(axial), capture + f.clearance):
             self._call(p.setCollisionFilterPair, a.body, b.body, i - 1, j - 1, 0)
         # the two bodies as they are once the offset is taken up, free along the axis:
         # a joint made from their present relation (not the design's) agrees with the
