@@ -230,17 +230,19 @@ def toppling_cross_check(plan, asm, modeler, params, steps: list[dict]) -> dict:
     from .planner.fixtures import FixtureDesign
     from .relations import analyze
 
-    sequence = []
+    sequence, turns = [], {}
     for s in plan.steps:
+        if s.reorient is not None:
+            turns[len(sequence)] = next(k for k, v in ORIENTATIONS.items() if np.allclose(v, s.orientation.up))
         if s.operator == "weld":
             sequence.append(f"weld:{s.weld.name}")
         elif s.operator != "join":
             sequence += [p for p in s.moving if p not in sequence]
     up = plan.steps[0].orientation.up if plan.steps else (0.0, 0.0, 1.0)
     orientation = next((k for k, v in ORIENTATIONS.items() if np.allclose(v, up)), "+z")
-    fixtures = [FixtureDesign(f.name, f.kind, f.up, dict(f.pockets), f.holds) for f in plan.fixtures]
+    fixtures = [FixtureDesign(f.name, f.kind, f.up, dict(f.pockets), f.holds, floors=f.floors) for f in plan.fixtures]
     ev = Evaluator(asm, analyze(asm, modeler), modeler, params, fixtures=fixtures)
-    result = ev.evaluate(sequence, orientation, stop_at_failure=False)
+    result = ev.evaluate(sequence, orientation, stop_at_failure=False, turns=turns)
     toppled_by_rule = {}
     for r in result.steps:
         for inf in r.infeasible:

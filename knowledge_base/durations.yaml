@@ -8,3 +8,4 @@ durations:
   weld: 12.0                 # per spot
   tool_change: 7.0
   invert: 15.0
+  reorient: 15.0             # the flipper turns the partial assembly between two steps

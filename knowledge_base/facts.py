@@ -286,12 +286,17 @@ class Infeasible(Fact):
 
 class Reorder(Fact):
     """A way to derive a new candidate from an infeasible one: ``invert`` the sequence,
-    or move ``target`` as ``earliest`` or ``latest`` as the precedence allows."""
+    move ``target`` as ``earliest`` or ``latest`` as the precedence allows, or ``turn``
+    the partial assembly so that the design axis ``up`` points up before ``target``
+    comes in."""
 
     step = Field(int, mandatory=True)
     kind = Field(str, mandatory=True)
     target = Field(str, default="")
     cause = Field(str, default="")
+    up = Field(tuple, default=())
 
     def sentence(self) -> str:
+        if self['kind'] == "turn":
+            return f"suggests to turn the work {_dir(self['up'])} up for {self['target']}"
         return f"suggests to {self['kind']}" + (f" {self['target']}" if self.get('target') else "")

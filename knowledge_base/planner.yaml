@@ -3,6 +3,7 @@
 # prefers reorderings to fixtures (paper section IV).
 planner:
   weight_inversion: 30.0        # s-equivalent per inversion of the assembly or a subassembly
+  weight_reorientation: 30.0    # per turn of the partial assembly between two steps
   weight_fixture: 120.0         # per fixture designed
   weight_tool_change: 1.0       # per change between gripper and vacuum (plus its duration)
   weight_regrasp: 20.0          # per regrasp (the grasp planner avoids them)

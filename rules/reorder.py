@@ -6,7 +6,7 @@ precedence order and evaluates the new candidate.
 
 from archimedes.expert import RuleSet
 from archimedes.experta_compat import MATCH, TEST, Rule
-from archimedes.knowledge_base.facts import AlignedHoles, Infeasible, Orientation, Reorder, State
+from archimedes.knowledge_base.facts import AlignedHoles, Entry, Infeasible, Orientation, Reorder, State
 
 
 class Reordering(RuleSet):
@@ -53,3 +53,13 @@ class Reordering(RuleSet):
     def reorder_invert_for_entry(self, s, p):
         """A part that cannot come in from above upright may, upside down."""
         self.record(Reorder(step=s, kind="invert", cause=f"{p}: no entry from above"))
+
+    @Rule(Infeasible(step=MATCH.s, kind="no_entry", part=MATCH.p),
+          Entry(step=MATCH.s, part=MATCH.p, direction=MATCH.d, from_above=False), salience=-5)
+    def reorder_turn_for_entry(self, s, p, d):
+        """A part that cannot come in from above may once the partial assembly is turned so
+        that one of its approaches points straight down (the flipper turns the work, onto
+        a fixture of that orientation if it needs one). The controller judges the turned
+        work's support and toppling again, and weighs the turn's cost."""
+        up = tuple(0.0 - x for x in d)
+        self.record(Reorder(step=s, kind="turn", target=p, up=up, cause=f"{p}: no entry from above"))

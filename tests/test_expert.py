@@ -46,7 +46,7 @@ def test_support_surface_on_the_naive_upright_order(wheel):
     ev = evaluator(wheel).evaluate(GOOD)
     assert not ev.feasible and ev.failure.item == "pin_1"
     assert kinds(ev) == ["support_surface"]
-    assert ev.failure.reorders == [{"step": 2, "kind": "invert", "target": "", "cause": "pin_1 through the table"}]
+    assert ev.failure.reorders == [{"step": 2, "kind": "invert", "target": "", "cause": "pin_1 through the table", "up": ()}]
 
 
 def test_toppling_when_a_pin_stands_alone(wheel):

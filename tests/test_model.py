@@ -12,7 +12,7 @@ from archimedes.model.categories import infer_category, shape_summary
 from archimedes.modeler.manifold_modeler import mass_properties
 
 LIBRARY = ["automate_00014", "automate_00077", "automate_00255", "automate_00437", "bracket", "chain_links",
-           "factory_rect", "factory_round", "gearbox", "pattern_wheel", "plug_socket", "tall_stack", "two_handed"]
+           "factory_rect", "factory_round", "gearbox", "pattern_wheel", "plug_socket", "shaft_housing", "tall_stack", "two_handed"]
 
 
 def test_library_lists_every_bundled_entry():

@@ -50,8 +50,12 @@ def test_the_schema_and_the_types_name_the_same_fields(wheel):
     _, plan = wheel
     s = schema()
     assert set(s["properties"]) == set(plan.to_data())
-    assert set(s["$defs"]["step"]["properties"]) == set(plan.steps[0].to_data())
-    assert set(s["$defs"]["fixture"]["properties"]) == set(plan.fixtures[0].to_data())
+    # a turn before a step and a pocket floor are written only where there is one
+    assert set(s["$defs"]["step"]["properties"]) - {"reorient"} == set(plan.steps[0].to_data())
+    assert set(s["$defs"]["fixture"]["properties"]) - {"floors"} == set(plan.fixtures[0].to_data())
+    turned = archimedes.plan_assembly(archimedes.load_assembly("shaft_housing"))
+    assert set(s["$defs"]["step"]["properties"]) == set(turned.steps[2].to_data())
+    assert set(s["$defs"]["fixture"]["properties"]) == set(turned.fixtures[0].to_data())
     assert set(s["required"]) <= set(plan.to_data())
 
 

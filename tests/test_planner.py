@@ -226,6 +226,7 @@ def test_every_library_entry_plans_or_fails_with_a_named_reason(run_cli, tmp_pat
             assert not (tmp_path / name / "plan.json").exists()
     assert outcomes["pattern_wheel"] == 0 and outcomes["tall_stack"] == 0
     assert outcomes["two_handed"] == 0 and outcomes["chain_links"] == 3
+    assert outcomes["gearbox"] == 0         # by turning the work between steps
 
 
 def test_a_plan_that_breaks_the_schema_is_named(wheel_plan):
@@ -309,3 +310,65 @@ def test_the_planner_asks_the_workcell_which_way_a_part_can_come_in(write):
 
     with pytest.raises(PlanningError, match="pin cannot come in from above"):
         plan_for_cell(load_assembly(path), discovery=False)
+
+
+def test_the_gearbox_is_planned_by_turning_the_work_between_steps():
+    """The shafts go in from the back (+x), the bearings, gears and cover from the open
+    side (-x); the SCARA only moves straight down. The planner turns the housing -x up
+    for the shafts, then x up for the rest, each time onto a nest of that orientation,
+    and every step then comes straight down in the cell."""
+    asm = load_assembly("gearbox")
+    plan = plan_assembly(asm)
+    turns = [s for s in plan.steps if s.reorient]
+    assert [(s.reorient.start, s.reorient.to) for s in turns] == [("upright", "-x up"), ("-x up", "x up")]
+    assert plan.cost["reorientations"] == 2
+    assert {tuple(s.direction) for s in plan.steps} >= {(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)}
+    for s in plan.steps:
+        down = np.asarray(s.orientation.rotation) @ np.asarray(s.direction)
+        assert np.allclose(down, (0.0, 0.0, -1.0)), (s.index, down)
+    shafts = next(s for s in plan.steps if "input_shaft" in s.moving)
+    assert shafts.reorient is not None and shafts.orientation.name == "-x up"
+    assert max(s.index for s in plan.steps if "input_shaft" in s.moving) < min(
+        s.index for s in plan.steps if "input_bearing" in s.moving)
+    # each turn is onto the fixture of its orientation, and the turn's rotation takes the
+    # old world_from_design to the new one
+    for s in turns:
+        fx = next(f for f in plan.fixtures if f.name == s.reorient.fixture)
+        assert np.allclose(fx.up, s.orientation.up)
+        before = next(t for t in plan.steps if t.index == s.index - 1).orientation.rotation
+        assert np.allclose(np.asarray(s.reorient.rotation) @ np.asarray(before), s.orientation.rotation)
+    # the shafts' heads stand on the floors of the x-up nest: nothing else holds them
+    assert set(next(f for f in plan.fixtures if f.up == (1.0, 0.0, 0.0)).floors) >= {"input_shaft", "output_shaft"}
+    assert any("turned -x up before step 1 (input_shaft)" in e for e in plan.explanation)
+    again = type(plan).from_data(plan.to_data(), plan.source)
+    assert again.steps == plan.steps
+    # the turn is the rules' to ask for
+    with pytest.raises(PlanningError, match="cannot come in from above"):
+        plan_assembly(asm, disabled=("reorder_turn_for_entry",), discovery=False)
+
+
+def test_a_turned_work_is_judged_again_for_support_and_toppling():
+    """Turned x up, the housing rests on its back wall and the shafts' heads reach 3 mm
+    below it: the support-surface rule refuses the turn on the bare station."""
+    from archimedes.expert.evaluate import Evaluator
+    from archimedes.relations import analyze
+
+    asm = load_assembly("gearbox")
+    m = ManifoldModeler(asm)
+    ev = Evaluator(asm, analyze(asm, m), m)
+    turned = ev.check_turn(["housing", "input_shaft", "output_shaft"], "+x")
+    assert {(f["kind"], f["part"]) for f in turned.infeasible} == {
+        ("support_surface", "input_shaft"), ("support_surface", "output_shaft")}
+    assert ev.check_turn(["housing"], "+x").feasible
+
+
+def test_a_shaft_through_a_housing_is_planned_in_two_directions():
+    """The gear drops in from above; the shaft can only travel along x, so the work is
+    turned x up for it and its collar, onto a nest whose pocket floor the shaft's far
+    end stands on. The nest designed for the turn not made is not kept."""
+    plan = plan_assembly(load_assembly("shaft_housing"))
+    assert [s.moving for s in plan.steps] == [("housing",), ("gear",), ("shaft",), ("collar_a",)]
+    assert {tuple(s.direction) for s in plan.steps} == {(0.0, 0.0, -1.0), (-1.0, 0.0, 0.0)}
+    assert [s.index for s in plan.steps if s.reorient] == [2]
+    assert [(f.name, f.floors) for f in plan.fixtures] == [("nest_plate_px", ("shaft",))]
+    assert plan.cost["fixtures"] == 1 and plan.search["best_cost"] == plan.cost["total"]

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..knowledge_base.facts import Infeasible, Operator, Placed, Reorder, Welded
+from ..knowledge_base.facts import Infeasible, Operator, Orientation, Placed, Reorder, Welded
 from ..model.assembly import Assembly
 from ..relations.analysis import Relations
 from ..resources import knowledge
@@ -95,7 +95,7 @@ class Evaluator:
     def __init__(self, assembly: Assembly, relations: Relations, modeler, params: dict | None = None,
                  rule_dirs=(), disabled=(), fixtures=(), approach_cone_deg: float = 0.0):
         self.asm, self.rel, self.modeler = assembly, relations, modeler
-        self._engine = None
+        self._engines: dict[tuple, _PrefixEngine] = {}
         self.params = params or load_params()
         self.rule_dirs, self.disabled = tuple(rule_dirs), tuple(disabled)
         self.state = StateFacts(assembly, relations, modeler, self.params, fixtures, approach_cone_deg)
@@ -112,21 +112,36 @@ class Evaluator:
         return other
 
     # --- evaluation -------------------------------------------------------------------
-    def evaluate(self, sequence: list[str], orientation: str = "+z", stop_at_failure: bool = True) -> Evaluation:
-        self._check(sequence, orientation)
+    def evaluate(self, sequence: list[str], orientation: str = "+z", stop_at_failure: bool = True,
+                 turns: dict[int, str] | None = None) -> Evaluation:
+        """Run the rules over ``sequence`` in ``orientation``; ``turns`` maps a step to the
+        orientation the partial assembly is turned to before it."""
+        turns = dict(turns or {})
+        for o in (orientation, *turns.values()):
+            self._check(sequence, o)
         up = np.array(ORIENTATIONS[orientation])
         engine = build_engine(self.params, self.rule_dirs, self.disabled)
         engine.reset()
-        for f in self.state.static(orientation):
+        static = list(self.state.static(orientation))
+        for f in static:
             engine.declare(f)
+        standing = next(f for f in static if isinstance(f, Orientation))
         placed: list[str] = []
         welded: set[str] = set()
         steps = []
-        table = None
+        table, now = None, orientation
         for step, item in enumerate(sequence):
+            if step in turns and placed:
+                engine.retract(standing)
+                standing = next(f for f in self.state.static(turns[step]) if isinstance(f, Orientation))
+                engine.declare(standing)
+                up = np.array(ORIENTATIONS[turns[step]])
+                base = next(x for x in placed if not x.startswith("weld:"))
+                table = float((self.asm.parts[base].design_vertices @ up).min())
+                now = turns[step]
             first = len(engine.firings)
             since = max(engine.facts.keys(), default=-1) + 1
-            facts, table = self.state.step(step, item, placed, welded, up, orientation, table)
+            facts, table = self.state.step(step, item, placed, welded, up, now, table)
             engine.declare(*facts)
             engine.run()
             result = self._collect(engine, step, item, engine.firings[first:], since)
@@ -160,11 +175,8 @@ class Evaluator:
         that extends its prefix by one item declares one layer, and backtracking
         retracts only the layers past the common prefix."""
         up = np.array(ORIENTATIONS[orientation])
-        key = (orientation, tuple(f.name for f in self.fixtures))
-        if self._engine is None or self._engine.key != key:
-            self._engine = _PrefixEngine(key, build_engine(self.params, self.rule_dirs, self.disabled),
-                                         self.state.static(orientation))
-        engine = self._engine.set_prefix(prefix)
+        prefixed = self._prefix_engine(orientation)
+        engine = prefixed.set_prefix(prefix)
         welded = {x[5:] for x in prefix if x.startswith("weld:")}
         parts = [x for x in prefix if not x.startswith("weld:")]
         # the support surface: the base of the first part, the one resting on the table
@@ -173,7 +185,29 @@ class Evaluator:
         facts, _ = self.state.step(step, item, list(prefix), welded, up, orientation, table)
         engine.declare(*facts)
         engine.run()
-        return self._collect(engine, step, item, list(engine.firings), since=self._engine.marks[-1])
+        return self._collect(engine, step, item, list(engine.firings), since=prefixed.marks[-1])
+
+    def check_turn(self, prefix: list[str], orientation: str) -> StepResult:
+        """Judge turning the partial assembly ``prefix`` (taken as feasible) to
+        ``orientation`` before its next step: the rules see each part's support, how far
+        it reaches below the support surface and the free-standing columns again, on the
+        base part's new underside."""
+        up = np.array(ORIENTATIONS[orientation])
+        prefixed = self._prefix_engine(orientation)
+        engine = prefixed.set_prefix(prefix)
+        step = len(prefix)
+        engine.declare(*self.state.turn(step, list(prefix), up, orientation))
+        engine.run()
+        return self._collect(engine, step, "turn", list(engine.firings), since=prefixed.marks[-1])
+
+    def _prefix_engine(self, orientation: str) -> "_PrefixEngine":
+        """The engine that judges steps in ``orientation`` under these fixtures (one per
+        orientation the search has turned to, each keeping its last prefix)."""
+        key = (orientation, tuple(f.name for f in self.fixtures))
+        if key not in self._engines:
+            self._engines[key] = _PrefixEngine(key, build_engine(self.params, self.rule_dirs, self.disabled),
+                                               self.state.static(orientation))
+        return self._engines[key]
 
     def _check(self, sequence, orientation):
         if orientation not in ORIENTATIONS:

@@ -65,11 +65,20 @@ class StateFacts:
         other.fixtures = tuple(fixtures)
         return other
 
-    def _pocket(self, part: str) -> float:
-        return max((f.pockets.get(part, 0.0) for f in self.fixtures), default=0.0)
+    def _here(self, up) -> list:
+        """The fixtures of the orientation with ``up`` up (each stands under the work
+        only while it is turned that way)."""
+        return [f for f in self.fixtures if np.allclose(f.up, up)]
 
-    def _cradled(self, part: str) -> bool:
-        return any(part in f.holds for f in self.fixtures)
+    def _pocket(self, part: str, up) -> float:
+        return max((f.pockets.get(part, 0.0) for f in self._here(up)), default=0.0)
+
+    def _on_floor(self, part: str, up) -> bool:
+        """``part`` stands on the floor of a fixture's pocket (it would fall through)."""
+        return any(part in f.floors for f in self._here(up))
+
+    def _cradled(self, part: str, up) -> bool:
+        return any(part in f.holds for f in self._here(up))
 
     def static(self, orientation: str):
         """The facts that hold in every state: orientation, parameters, parts, welds."""
@@ -120,28 +129,51 @@ class StateFacts:
         for (role, vertical), others in sorted(fits.items()):
             facts.append(Fit(step=step, part=p, others=tuple(sorted(set(others))), role=role,
                              vertical=vertical))
-        # support, sideways hold, and the free column
-        on_table = low <= table + self.limits.gap
+        facts += self.support(step, p, state, up, table)
+        return facts, table
+
+    def support(self, step, p, state, up, table) -> list:
+        """What holds part ``p`` in the partial assembly ``state`` with ``up`` up, the
+        support surface at ``table``: what it rests on and whether it is held sideways,
+        how far it reaches below the table, and the free-standing column it tops."""
+        rel = self.rel
+        low = float((self.asm.parts[p].design_vertices @ up).min())
+        on_table = low <= table + self.limits.gap or self._on_floor(p, up)
         rests_on = self._supports(p, state, up)
         down = tuple(float(-x) for x in up)
         if not rests_on and not on_table and not rel.removable(p, state, down):
             # held from below by parts it does not touch face to face (a shoulder, or a
-            # seat across a small gap): those parts, by name
-            rests_on = tuple(sorted(rel.oracle.blockers(p, down, within=state - {p})))
+            # seat across a small gap): those parts, by name; not one it would fall onto
+            # from further away (a gear on its side in turned work, above the cover)
+            rests_on = tuple(sorted(b for b in rel.oracle.blockers(p, down, within=state - {p})
+                                    if self.modeler.free_distance(p, b, down) <= self.limits.fit_lateral))
         if on_table:
             rests_on = rests_on + ("table",)
         held = bool(self._held(p, state, up))
-        facts.append(Supported(step=step, part=p, on=rests_on, held=held))
-        if low < table - self.limits.gap and table - low > self._pocket(p):
+        facts = [Supported(step=step, part=p, on=rests_on, held=held)]
+        if low < table - self.limits.gap and table - low > self._pocket(p, up):
             facts.append(BelowSupport(step=step, part=p, depth=round(table - low, 6)))
         if not held and rests_on:
             facts.append(self._column(step, p, state, up, table))
-        return facts, table
+        return facts
+
+    def turn(self, step, placed, up, orientation) -> list:
+        """The facts of the partial assembly ``placed`` turned to ``up`` up: a State of
+        kind ``turn`` and each part's support, on the support surface where the first
+        part (the base) now rests. The rules judge its toppling and support again."""
+        parts = [p for p in placed if not p.startswith("weld:")]
+        table = float((self.asm.parts[parts[0]].design_vertices @ up).min())
+        facts = [State(step=step, placed=tuple(placed), new="", kind="turn",
+                       orientation=ORIENTATION_NAMES.get(orientation, orientation))]
+        state = set(parts)
+        for p in parts:
+            facts += self.support(step, p, state, up, table)
+        return facts
 
     def _held(self, p, state, up) -> bool:
         """Held sideways: by a cradle fixture, in a vertical fit with a placed part, or
         blocked along every candidate direction across the up direction."""
-        if self._cradled(p):
+        if self._cradled(p, up):
             return True
         if self.fits(p, [q for q in state if q != p], tuple(float(x) for x in up)):
             return True

@@ -97,12 +97,25 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
     answers each fit's engagement and clearance."""
     ev = outcome.evaluation
     orient = orientation_data(outcome.orientation)
-    steps = []
+    turns = {k: (o, why) for k, o, why in outcome.turns}
+    steps, costed, now = [], [], outcome.orientation
     for i, op in enumerate(ev.operators):
         items = [ev.sequence[k] for k in range(op["first_step"], op["last_step"] + 1)]
+        reorient = None
+        if op["first_step"] in turns:
+            to, why = turns[op["first_step"]]
+            turn = np.array(orientation_data(to)["rotation"]) @ np.array(orientation_data(now)["rotation"]).T
+            reorient = {"from": NAMES[now], "to": NAMES[to], "rotation": (np.round(turn, 12) + 0.0).tolist(),
+                        "duration_s": operator_seconds({"kind": "reorient"}, params),
+                        "fixture": next((f.name for f in outcome.fixtures
+                                         if f.kind == "nest" and np.allclose(f.up, UPS[to])), None),
+                        "why": why}
+            costed.append({"kind": "reorient", "parts": (), "orientation": to})
+            now = to
+        costed.append(dict(op, orientation=now))
         fixture = None
         for f in outcome.fixtures:
-            if f.kind == "nest" or set(f.holds) & set(op["parts"]):
+            if np.allclose(f.up, UPS[now]) and (f.kind == "nest" or set(f.holds) & set(op["parts"])):
                 fixture = f.name
         weld = None
         if op["kind"] == "weld":
@@ -119,7 +132,7 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
             "moving": list(op["parts"]) if op["kind"] != "weld" else [],
             "base": list(op["base"]) if op["kind"] != "weld" else list(op["parts"]),
             "direction": list(op["direction"]) if op.get("direction") else None,
-            "orientation": orient,
+            "orientation": orientation_data(now),
             "fixture": fixture,
             "weld": weld,
             "subassembly": subassembly,
@@ -129,11 +142,12 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
             "explanation": words,
             "facts": facts,
             "_items": items,
+            **({"reorient": reorient} if reorient else {}),
         })
     precedence = step_dag(items_order, steps)
     for s in steps:
         del s["_items"]
-    cost = plan_cost(asm, ev.operators, outcome.orientation, outcome.fixtures, params)
+    cost = plan_cost(asm, costed, outcome.orientation, outcome.fixtures, params)
     for s, op, tool in zip(steps, ev.operators, cost.pop("tools")):
         s["tool"], s["duration_s"] = tool, operator_seconds(op, params)
     plan = {
@@ -180,13 +194,17 @@ def order_explanation(outcome) -> list[str]:
     lines = []
     if outcome.inversions:
         lines.append(f"inverted, as the reorder rules asked: {'; '.join(outcome.inversions[:3])}")
+    for k, to, why in outcome.turns:
+        lines.append(f"turned {NAMES[to]} before step {k} ({outcome.sequence[k]}), as the reorder rules "
+                     f"asked: {why}; the turned work was judged again for support and toppling")
     for kind in sorted(seen):
         f = seen[kind]
         lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")
     for fx in outcome.fixtures:
         if fx.kind == "nest":
             lines.append(f"fixture {fx.name}: no order avoids parts through the support surface in the "
-                         f"orientations tried; its pockets take {', '.join(sorted(fx.pockets))}")
+                         f"orientations tried; its pockets take {', '.join(sorted(fx.pockets))}"
+                         + (f", and {', '.join(fx.floors)} stand on their floors" if fx.floors else ""))
         else:
             lines.append(f"fixture {fx.name}: holds {', '.join(fx.holds)} upright, which would topple")
     if outcome.first_cost is not None and outcome.best_cost is not None and outcome.best_cost < outcome.first_cost:

@@ -18,6 +18,8 @@ def tool_for(asm, part: str, params: dict, up=(0.0, 0.0, 1.0)) -> str:
 def operator_seconds(op: dict, params: dict) -> float:
     d = params["durations"]
     kind = op["kind"]
+    if kind == "reorient":
+        return d["reorient"]
     if kind == "weld":
         return d["weld"] * max(1, len(op.get("surfaces") or ()))
     if kind.startswith("multi-"):
@@ -35,20 +37,28 @@ def step_operator(step: dict) -> dict:
 
 
 def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None) -> dict:
-    """The cost breakdown of a plan's operators (seconds, and weighted counts)."""
+    """The cost breakdown of a plan's operators (seconds, and weighted counts). ``ops``
+    may hold the search's ``reorient`` records (turns of the partial assembly), and an
+    operator may name the ``orientation`` it is made in (else ``orientation``): its
+    tool is chosen for the part standing that way. ``tools`` has one entry an operator
+    that is not a turn."""
     w = params["planner"]
     d = params["durations"]
-    up = UPS.get(orientation, UPS["+z"])
     tools = []
     for op in ops:
+        if op["kind"] == "reorient":
+            continue
+        up = UPS.get(op.get("orientation", orientation), UPS["+z"])
         tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params, up))
     changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
+    turns = sum(1 for op in ops if op["kind"] == "reorient")
     inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
     makespan = sum(operator_seconds(op, params) for op in ops) + changes * d["tool_change"] + inv * d["invert"]
     regrasps = 0      # the grasp planner chooses presentations that need none (compiler)
     total = (makespan + w["weight_inversion"] * inv + w["weight_fixture"] * len(fixtures)
-             + w["weight_tool_change"] * changes + w["weight_regrasp"] * regrasps)
-    return {"total": round(total, 3), "inversions": inv, "fixtures": len(fixtures),
+             + w["weight_tool_change"] * changes + w["weight_regrasp"] * regrasps
+             + w["weight_reorientation"] * turns)
+    return {"total": round(total, 3), "inversions": inv, "reorientations": turns, "fixtures": len(fixtures),
             "tool_changes": changes, "regrasps": regrasps, "makespan_s": round(makespan, 3),
             "tools": tools, "weights": dict(w)}
 

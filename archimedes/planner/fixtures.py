@@ -5,12 +5,15 @@
   clearance, as deep as it protrudes plus a margin.
 * A **cradle** is a sleeve standing on the table round a part that would topple, bored
   to the part's silhouette plus a clearance, half as high as the part. A part that does
-  not stand on a flat foot (a rounded underside, legs on a curve: it rests on a line
-  and rocks in the sleeve's clearance) gets a seat too: the material under its convex
-  hull's underside, from the table up, within the hull's outline. The seat meets the
-  part only at its lowest points and holds it at its design pose, and the part comes
-  down into it along the up axis. A part whose foot (its underside within 0.05 mm of
-  its lowest point) is a quarter of its outline or more stands on it, in the sleeve.
+  not stand on a foot of its own (a rounded underside, legs on a curve: it rests on a
+  line and rocks in the sleeve's clearance) gets a seat too (:mod:`archimedes.modeler.seat`):
+  a few blocks under its convex hull's underside, each cut by one supporting plane of
+  it. The seat meets the part at its lowest points and holds it at its design pose, and
+  the part comes down into it along the up axis. A part stands on its foot (its
+  underside within 0.05 mm of its lowest point) when tipping it over that foot's edge
+  takes 5 deg or more.
+* A fixture belongs to one orientation: when the planner turns the work between steps,
+  the work is turned onto the fixtures of its new orientation.
 
 Each fixture is a real solid in the design frame (mm), checked not to cut into any part
 of the assembly, and written as STL with the plan.
@@ -47,12 +50,14 @@ class FixtureDesign:
     holds: tuple[str, ...] = ()
     vertices: np.ndarray | None = None
     faces: np.ndarray | None = None
+    floors: tuple[str, ...] = ()      # parts standing on their pocket's floor
 
     def to_data(self, stl: str | None = None) -> dict:
         return {"name": self.name, "kind": self.kind, "up": list(self.up),
                 "pockets": {k: round(v, 6) for k, v in sorted(self.pockets.items())},
                 "holds": list(self.holds), "lift_mm": self.lift_mm, "stl": stl,
-                "volume_mm3": round(float(self.solid().volume()), 3)}
+                "volume_mm3": round(float(self.solid().volume()), 3),
+                **({"floors": list(self.floors)} if self.floors else {})}
 
     @property
     def lift_mm(self) -> float:
@@ -81,9 +86,12 @@ def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
     return solid.transform([list(map(float, row)) for row in m[:3, :4]])
 
 
-def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate") -> FixtureDesign:
+def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate",
+                floors: tuple[str, ...] = ()) -> FixtureDesign:
     """A nest plate whose top is the support surface at height ``table`` along ``up``,
-    pocketed under each part of ``protruding`` (part -> depth below the table)."""
+    pocketed under each part of ``protruding`` (part -> depth below the table): ``MARGIN``
+    deeper than the part reaches, or exactly as deep for the parts of ``floors``, which
+    stand on the pocket's floor (a shaft that would fall out of the turned work)."""
     to = _to_frame(up)
     back = np.linalg.inv(to)
     parts = {n: _apply(asm.parts[n].solid, to) for n in asm.names}
@@ -100,12 +108,12 @@ def design_nest(asm, protruding: dict[str, float], up, table: float, name: str =
     pockets = {}
     for n, depth in sorted(protruding.items()):
         hole = parts[n].project().offset(CLEARANCE, mf.JoinType.Round)
-        pocket_depth = depth + MARGIN
+        pocket_depth = depth if n in floors else depth + MARGIN
         plate = plate - mf.Manifold.extrude(hole, pocket_depth + 1.0).translate((0, 0, table - pocket_depth))
         pockets[n] = pocket_depth
     solid = _apply(plate, back)
     v, f = manifold_to_arrays(solid)
-    return FixtureDesign(name, "nest", tuple(float(x) for x in up), pockets, (), v, f)
+    return FixtureDesign(name, "nest", tuple(float(x) for x in up), pockets, (), v, f, tuple(floors))
 
 
 def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> FixtureDesign | None:

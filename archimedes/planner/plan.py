@@ -90,6 +90,31 @@ class Weld:
 
 
 @dataclass(frozen=True)
+class Reorient:
+    """A turn of the partial assembly before a step: from one orientation (by name) to
+    the step's, the turn's rotation in the world, its duration, the fixture it is turned
+    onto (None: the bare station) and the rules' reason."""
+
+    start: str
+    to: str
+    rotation: tuple[tuple[float, float, float], ...]
+    duration_s: float
+    fixture: str | None
+    why: str
+
+    def to_data(self) -> dict:
+        return {"from": self.start, "to": self.to, "rotation": [list(r) for r in self.rotation],
+                "duration_s": self.duration_s, "fixture": self.fixture, "why": self.why}
+
+    @classmethod
+    def from_data(cls, d: dict | None) -> "Reorient | None":
+        if d is None:
+            return None
+        return cls(d["from"], d["to"], tuple(_vec(r) for r in d["rotation"]), float(d["duration_s"]),
+                   d["fixture"], d["why"])
+
+
+@dataclass(frozen=True)
 class Step:
     """One operator of the plan. ``moving`` parts come along ``direction`` (design
     frame) onto ``base``; a weld has no moving parts and welds ``base``. ``tool`` is the
@@ -115,6 +140,7 @@ class Step:
     force_n: float | None = None
     explanation: tuple[str, ...] = ()
     facts: tuple[str, ...] = ()
+    reorient: Reorient | None = None
 
     @property
     def items(self) -> tuple[str, ...]:
@@ -128,7 +154,8 @@ class Step:
                 "weld": self.weld.to_data() if self.weld else None, "subassembly": self.subassembly,
                 "tool": self.tool, "duration_s": self.duration_s,
                 "engagement_mm": self.engagement_mm, "clearance_mm": self.clearance_mm,
-                "force_n": self.force_n, "explanation": list(self.explanation), "facts": list(self.facts)}
+                "force_n": self.force_n, "explanation": list(self.explanation), "facts": list(self.facts),
+                **({"reorient": self.reorient.to_data()} if self.reorient else {})}
 
     @classmethod
     def from_data(cls, d: dict) -> "Step":
@@ -136,7 +163,7 @@ class Step:
                    _vec(d["direction"]) if d["direction"] else None, Orientation.from_data(d["orientation"]),
                    d["fixture"], Weld.from_data(d["weld"]), d["subassembly"], d["tool"], float(d["duration_s"]),
                    d["engagement_mm"], d["clearance_mm"], d.get("force_n"), tuple(d["explanation"]),
-                   tuple(d.get("facts", ())))
+                   tuple(d.get("facts", ())), Reorient.from_data(d.get("reorient")))
 
 
 @dataclass(frozen=True)
@@ -155,16 +182,19 @@ class Fixture:
     lift_mm: float
     volume_mm3: float
     stl: str | None = None
+    floors: tuple[str, ...] = ()
     stl_data: bytes | None = field(default=None, compare=False, repr=False)
 
     def to_data(self) -> dict:
         return {"name": self.name, "kind": self.kind, "up": list(self.up), "pockets": dict(self.pockets),
-                "holds": list(self.holds), "lift_mm": self.lift_mm, "stl": self.stl, "volume_mm3": self.volume_mm3}
+                "holds": list(self.holds), "lift_mm": self.lift_mm, "stl": self.stl, "volume_mm3": self.volume_mm3,
+                **({"floors": list(self.floors)} if self.floors else {})}
 
     @classmethod
     def from_data(cls, d: dict, stl_data: bytes | None = None) -> "Fixture":
         return cls(d["name"], d["kind"], _vec(d["up"]), tuple(sorted((k, float(v)) for k, v in d["pockets"].items())),
-                   tuple(d["holds"]), float(d["lift_mm"]), float(d.get("volume_mm3", 0.0)), d.get("stl"), stl_data)
+                   tuple(d["holds"]), float(d["lift_mm"]), float(d.get("volume_mm3", 0.0)), d.get("stl"),
+                   tuple(d.get("floors", ())), stl_data)
 
     @cached_property
     def _mesh(self) -> tuple[np.ndarray, np.ndarray] | None:
@@ -240,13 +270,18 @@ class Plan:
             what = ", ".join(s.moving) if s.moving else "+".join(s.base)
             onto = f" into/onto {', '.join(s.base)}" if s.moving and s.base else ""
             extra = f"  [{s.orientation.name}" + (f", fixture {s.fixture}" if s.fixture else "") + "]"
+            if s.reorient:
+                r = s.reorient
+                lines.append(f"      turn          the work from {r.start} to {r.to}"
+                             + (f", onto {r.fixture}" if r.fixture else "") + f" ({r.why})")
             lines.append(f"  {s.index:>3} {s.operator:<13} {what}{onto} {d}{extra}")
             if explain:
                 lines += [f"        - {e}" for e in (s.facts if explain == "facts" else s.explanation)]
         c = plan.cost
         lines.append(f"cost {c['total']:g}: makespan {c['makespan_s']:g} s for one robot (estimated), "
                      f"{c['tool_changes']} tool changes, "
-                     f"{c['inversions']} inversions, {c['fixtures']} fixtures, {c['regrasps']} regrasps")
+                     f"{c['inversions']} inversions, {c.get('reorientations', 0)} reorientations, "
+                     f"{c['fixtures']} fixtures, {c['regrasps']} regrasps")
         srch = plan.search
         if srch.get("first_feasible_cost") is not None:
             lines.append(f"search: {srch['nodes']} steps tried, {srch['solutions']} complete plans; first "

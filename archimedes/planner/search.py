@@ -19,11 +19,15 @@ import time
 from dataclasses import dataclass, field
 
 import networkx as nx
+import numpy as np
 
 from ..errors import ArchimedesError
 from ..expert.evaluate import Evaluation, Evaluator
 from ..expert.sequences import item_order
 from .fixtures import FixtureDesign, design_cradle, design_nest
+
+
+FIXTURE_ROUNDS = 3     # fixture designs tried, each from all the failures met before it
 
 
 class PlanningError(ArchimedesError):
@@ -48,13 +52,14 @@ class SearchOutcome:
     seconds: float = 0.0
     failures: list[dict] = field(default_factory=list)
     inversions: list[str] = field(default_factory=list)     # why the rules asked to invert
+    turns: list[tuple[int, str, str]] = field(default_factory=list)  # (step, orientation, why) of each turn
 
 
 class Controller:
     """Searches the candidate sequences of one (sub)assembly."""
 
     def __init__(self, evaluator: Evaluator, signature: dict[str, str], cost_fn, budget_nodes: int = 400,
-                 budget_seconds: float | None = None):
+                 budget_seconds: float | None = None, turning: bool = True):
         self.ev = evaluator
         self.asm = evaluator.asm
         self.rel = evaluator.rel
@@ -62,6 +67,8 @@ class Controller:
         self.cost_fn = cost_fn
         self.budget_nodes = budget_nodes
         self.budget_seconds = budget_seconds
+        self.turning = turning          # the cell can turn a partial assembly (its flipper)
+        self._checks = 0                # numbers each rejected check, over every search
         self.items = list(self.asm.names) + [f"weld:{w.name}" for w in self.asm.welds]
 
     # --- the orders per orientation ---------------------------------------------------
@@ -89,6 +96,30 @@ class Controller:
         for w in self.asm.welds:        # a weld as soon as its parts are in
             rank[f"weld:{w.name}"] = max(rank[p] for p in w.parts) + 0.5
         return rank
+
+    @staticmethod
+    def _standing_on(fixtures, orientation: str, turns) -> tuple:
+        """The fixtures of the orientations a plan stands in: its own and those it turns
+        the work to (the others were designed for turns it did not make)."""
+        from ..expert.evaluate import ORIENTATIONS
+
+        used = [ORIENTATIONS[o] for o in {orientation, *(t[1] for t in turns)}]
+        return tuple(f for f in fixtures if any(np.allclose(f.up, up) for up in used))
+
+    @staticmethod
+    def _turns(step, now: str) -> list[tuple[str, str]]:
+        """The orientations the rules asked to turn the work to before ``step`` (their
+        ``turn`` reorders, each an axis that comes up), with why; not the present one."""
+        from ..expert.evaluate import ORIENTATIONS
+
+        out = {}
+        for r in step.reorders:
+            if r["kind"] != "turn":
+                continue
+            for name, up in ORIENTATIONS.items():
+                if name != now and np.dot(up, r["up"]) > 1.0 - 1e-9:
+                    out.setdefault(name, r["cause"])
+        return sorted(out.items())
 
     # --- search -----------------------------------------------------------------------
     def search(self, orientation: str, fixtures=(), optimise: bool = True) -> SearchOutcome:
@@ -130,18 +161,41 @@ class Controller:
             return out_
 
         ops: list[dict] = []        # the operator of each accepted step of the prefix
+        turns: list[tuple[int, str, str]] = []     # (step, orientation, why) of each turn made
 
-        def dfs(prefix: list[str], placed: frozenset) -> bool:
+        def note(result, now: str, steer: bool = True) -> None:
+            """Keep a rejected step's failures (with the orientation they were met in, for
+            fixture design) and apply its reorder suggestions to the priorities."""
+            self._checks += 1
+            out.failures.extend(dict(f, orientation=now, check=self._checks) for f in result.infeasible)
+            if not steer:
+                return
+            for r in result.reorders:
+                if r["kind"] == "invert" and r["cause"] not in out.inversions:
+                    out.inversions.append(r["cause"])
+                elif r["kind"] == "earliest" and r["target"]:
+                    hint[r["target"]] = hint.get(r["target"], 0.0) - 1000.0
+                elif r["kind"] == "latest" and r["target"]:
+                    hint[r["target"]] = hint.get(r["target"], 0.0) + 1000.0
+
+        def extend(prefix, placed, x, result, now) -> bool:
+            ops.append(dict(result.operator or {"kind": "place", "parts": (x,)}, orientation=now))
+            found = dfs(prefix + [x], placed | {x}, now)
+            ops.pop()
+            return found
+
+        def dfs(prefix: list[str], placed: frozenset, now: str) -> bool:
             if len(prefix) == len(self.items):
-                cost = self.cost_fn(list(ops), orientation, fixtures)
+                cost = self.cost_fn(list(ops), orientation, self._standing_on(fixtures, orientation, turns))
                 out.solutions += 1
                 if out.first_sequence is None:
                     out.first_sequence, out.first_cost = list(prefix), cost
                     out.first_nodes = out.nodes
                 if out.best_cost is None or cost < out.best_cost - 1e-9:
                     out.sequence, out.best_cost = list(prefix), cost
+                    out.turns = list(turns)
                 return True
-            key = (prefix[0] if prefix else None, placed)
+            key = (prefix[0] if prefix else None, placed, now)
             if key in failed:
                 return False
             found = False
@@ -152,32 +206,39 @@ class Controller:
                     out.exhaustive = False
                     raise Budget
                 out.nodes += 1
-                step = ev.check_step(prefix, x, orientation)
-                if not step.feasible:
-                    out.failures.extend(step.infeasible)
-                    for r in step.reorders:
-                        if r["kind"] == "invert" and r["cause"] not in out.inversions:
-                            out.inversions.append(r["cause"])
-                        elif r["kind"] == "earliest" and r["target"]:
-                            hint[r["target"]] = hint.get(r["target"], 0.0) - 1000.0
-                        elif r["kind"] == "latest" and r["target"]:
-                            hint[r["target"]] = hint.get(r["target"], 0.0) + 1000.0
+                step = ev.check_step(prefix, x, now)
+                if step.feasible:
+                    found = extend(prefix, placed, x, step, now) or found
                     continue
-                ops.append(step.operator or {"kind": "place", "parts": (x,)})
-                if dfs(prefix + [x], placed | {x}):
-                    found = True
-                ops.pop()
+                note(step, now)
+                # the rules may ask to turn the work first, so that x comes in from above
+                for to, why in self._turns(step, now) if prefix and self.turning else ():
+                    out.nodes += 1
+                    turned = ev.check_turn(prefix, to)
+                    if not turned.feasible:
+                        note(turned, to, steer=False)
+                        continue
+                    after = ev.check_step(prefix, x, to)
+                    if not after.feasible:
+                        note(after, to, steer=False)
+                        continue
+                    ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
+                                "orientation": to, "from": now})
+                    turns.append((len(prefix), to, why))
+                    found = extend(prefix, placed, x, after, to) or found
+                    turns.pop()
+                    ops.pop()
             if not found:
                 failed.add(key)
             return found
 
         try:
-            dfs([], frozenset())
+            dfs([], frozenset(), orientation)
         except Budget:
             pass
         out.seconds = time.monotonic() - start
         if out.sequence is not None:
-            out.evaluation = ev.evaluate(out.sequence, orientation)
+            out.evaluation = ev.evaluate(out.sequence, orientation, turns={k: o for k, o, _ in out.turns})
         return out
 
     def ladder(self, optimise: bool = True) -> SearchOutcome:
@@ -192,46 +253,79 @@ class Controller:
             if tried[-1].sequence is not None:
                 return tried[-1]
         failures = [f for o in tried for f in o.failures]
+        spent = sum(o.nodes for o in tried)
         for outcome in tried:
             orientation = outcome.orientation
-            fixtures = self.design_fixtures(orientation, [f for f in outcome.failures])
-            if not fixtures:
-                continue
-            fixed = self.search(orientation, fixtures, optimise)
-            fixed.nodes += sum(o.nodes for o in tried)
-            fixed.inversions = outcome.inversions if orientation == "-z" else []
-            if fixed.sequence is not None:
-                return fixed
-            failures += fixed.failures
+            met, designed = list(outcome.failures), None
+            # fixtures for what was met; a search with them may get further (past a turn)
+            # and meet more, so design again, up to FIXTURE_ROUNDS times
+            for _ in range(FIXTURE_ROUNDS):
+                fixtures = self.design_fixtures(orientation, met)
+                key = [(f.name, sorted(f.pockets.items()), f.holds, f.floors) for f in fixtures]
+                if not fixtures or key == designed:
+                    break
+                designed = key
+                fixed = self.search(orientation, fixtures, optimise)
+                spent += fixed.nodes
+                fixed.nodes = spent
+                fixed.fixtures = self._standing_on(fixed.fixtures, orientation, fixed.turns)
+                fixed.inversions = outcome.inversions if orientation == "-z" else []
+                if fixed.sequence is not None:
+                    return fixed
+                failures += fixed.failures
+                met += fixed.failures
         best = tried[0]
         best.failures = failures
         return best
 
     def design_fixtures(self, orientation: str, failures: list[dict]) -> tuple[FixtureDesign, ...]:
         """A nest plate for the parts that reach through the support surface, cradles for
-        the parts that topple (paper §IV: fixtures for instability and support)."""
+        the parts that topple (paper §IV: fixtures for instability and support): for the
+        search's ``orientation`` and for each one it turned the work to, from the
+        failures met in each. The base part (the first one placed) stands on all of them;
+        in a nest the work is turned onto, a part that nothing holds from below stands on
+        its pocket's floor."""
         from ..expert.evaluate import ORIENTATIONS
-        import numpy as np
 
-        up = np.array(ORIENTATIONS[orientation])
-        base = (list(reversed(self.rel.removal_order)) or self.asm.names)
-        base = base[0] if orientation == "+z" else base[-1]
-        table = float((self.asm.parts[base].design_vertices @ up).min())
+        upright = list(reversed(self.rel.removal_order)) or self.asm.names
+        base = upright[0] if orientation == "+z" else upright[-1]
         out = []
-        if any(f["kind"] == "support_surface" for f in failures):
-            # every part that reaches below the base gets a pocket (a geometric fact)
-            protruding = {}
-            for p in self.asm.names:
-                low = float((self.asm.parts[p].design_vertices @ up).min())
-                if low < table - 1e-6:
-                    protruding[p] = table - low
-            if protruding:
-                out.append(design_nest(self.asm, protruding, tuple(up), table))
-        toppling = {f["part"] for f in failures if f["kind"] == "toppling" and f["part"] in self.asm.parts}
-        toppling |= {p for p in self.asm.names for q in toppling if self.signature.get(p) == self.signature.get(q)}
-        toppling = sorted(toppling)
-        for p in toppling:
-            cradle = design_cradle(self.asm, p, tuple(up), table)
-            if cradle is not None:
-                out.append(cradle)
+        met = sorted({f.get("orientation", orientation) for f in failures}, key=lambda o: (o != orientation, o))
+        for o in met:
+            here = [f for f in failures if f.get("orientation", orientation) == o]
+            up = np.array(ORIENTATIONS[o])
+            table = float((self.asm.parts[base].design_vertices @ up).min())
+            suffix = "" if o == orientation else "_" + o.replace("+", "p").replace("-", "m")
+            if any(f["kind"] == "support_surface" for f in here):
+                # every part that reaches below the base gets a pocket (a geometric fact);
+                # in an orientation the work is turned to, those met there: a pocket for a
+                # part that comes in after the next turn could swallow the base
+                # (and only from a check that a fixture could mend: not one where a part
+                # could not come in, or one that nothing would hold up anyway)
+                reach = {f["part"] for f in here if f["kind"] == "support_surface"}
+                hopeless = {f.get("check") for f in here
+                            if f["kind"] not in ("support_surface", "toppling", "unsupported")
+                            or (f["kind"] == "unsupported" and f["part"] not in reach)}
+                met_here = {f["part"] for f in here if f["kind"] == "support_surface"
+                            and f.get("check") not in hopeless}
+                protruding = {}
+                for p in self.asm.names if o == orientation else sorted(met_here & set(self.asm.names)):
+                    low = float((self.asm.parts[p].design_vertices @ up).min())
+                    if low < table - 1e-6:
+                        protruding[p] = table - low
+                # the work turned onto this nest: a part nothing holds from below (a shaft
+                # whose head was above) would drop onto its pocket's floor, so the pocket
+                # is as deep as it reaches
+                everything = set(self.asm.names)
+                falling = set() if o == orientation else {
+                    p for p in protruding if self.rel.removable(p, everything, tuple(float(-x) for x in up))}
+                if protruding:
+                    out.append(design_nest(self.asm, protruding, tuple(up), table, f"nest_plate{suffix}",
+                                           floors=tuple(sorted(falling & set(protruding)))))
+            toppling = {f["part"] for f in here if f["kind"] == "toppling" and f["part"] in self.asm.parts}
+            toppling |= {p for p in self.asm.names for q in toppling if self.signature.get(p) == self.signature.get(q)}
+            for p in sorted(toppling):
+                cradle = design_cradle(self.asm, p, tuple(up), table, f"cradle_{p}{suffix}")
+                if cradle is not None:
+                    out.append(cradle)
         return tuple(out)

@@ -246,6 +246,9 @@ class Cell:
             frame = comp.frame(fx.up)
             self.fixtures[fx.name] = self._static_solid(apply(frame, fx.vertices), fx.faces, (0.35, 0.55, 0.40),
                                                         exact_holes=fx.kind == "cradle")
+        self._fixture_at = {b: self._call(self.p.getBasePositionAndOrientation, b)
+                      for bodies in self.fixtures.values() for b in bodies}
+        self._set_fixtures(self.up_now)
         # the tool rack: a rail with a post under each tool
         rack = np.array(self.cell.data["tool_changer"]["rack"], float)
         spacing = self.cell.data["tool_changer"]["spacing"]
@@ -862,12 +865,17 @@ class Cell:
             pos, orn = self._body_pose(m, self.parts[name].com)
             self._call(self.p.resetBasePositionAndOrientation, self.parts[name].body, pos, orn)
             self._call(self.p.resetBaseVelocity, self.parts[name].body, [0, 0, 0], [0, 0, 0])
+        self._set_fixtures(tuple(up))
+        self.up_now = tuple(up)
+
+    def _set_fixtures(self, up: tuple):
+        """The fixtures of the orientation with ``up`` up at the station, the others
+        stowed away below the floor (the fixture change that goes with a turn)."""
         for fx, bodies in self.fixtures.items():
             fdata = next(f for f in self.comp.plan.fixtures if f.name == fx)
-            if fdata.up != tuple(up):
-                for body in bodies:
-                    self._call(self.p.resetBasePositionAndOrientation, body, [0, 0, -10.0], [0, 0, 0, 1])
-        self.up_now = tuple(up)
+            for body in bodies:
+                pos, orn = self._fixture_at[body] if np.allclose(fdata.up, up) else ([0, 0, -10.0], [0, 0, 0, 1])
+                self._call(self.p.resetBasePositionAndOrientation, body, pos, orn)
 
     def close(self):
         self._call(self.p.disconnect)

@@ -261,7 +261,9 @@ class Runner:
         return q.reshape(-1)
 
     def invert(self, up):
-        parts = sorted(p for p in self.expected if self.at_main(p))
+        # the work at the station: what is in place, not what this step is to bring
+        moving = set(self.plan_steps[self.current.index].moving) if self.current else set()
+        parts = sorted(p for p in self.expected - moving if self.at_main(p))
         self.cell.invert(tuple(float(x) for x in up), parts)
         self.log("invert", up=[float(x) for x in up], parts=parts)
 
