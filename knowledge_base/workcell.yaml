@@ -38,5 +38,8 @@ workcell:
   assembly_station: [450.0, 0.0, 0.0]     # where the fixture or the base part sits
   tray: {corner: [250.0, 250.0, 0.0], size: [400.0, 250.0], spacing: 6.0}
   camera: {position: [450.0, 250.0, 600.0], resolution_px: [1280, 1024], pixel_mm: 0.05}
-  flipper: {position: [300.0, -300.0, 150.0], io: 7}   # turns a partial assembly over; flange height
+  # the flipper turns the work at the station: the program selects the turn on its program
+  # inputs (the plan's turns in order, 1, 2, ...), pulses io and waits for done_io; the
+  # robot waits at position (flange height), clear of the station
+  flipper: {position: [300.0, -300.0, 150.0], io: 7, done_io: 1007, program_io: 11, program_bits: 3}
   simulation: {tolerance_mm: 0.5, tolerance_deg: 2.0}   # a part ends this close to its design pose

@@ -96,6 +96,12 @@ def test_bad_workcell_files_are_named(tmp_path):
     ("force_sensor", "force_sensor: {guard_threshold_n: 5.0, search_speed_mm_s: 10.0, press_di: 1002}",
      "press_threshold_n and press_di go together"),
     ("simulation", "simulation: {tolerance_mm: -1}", "tolerance_mm must be a number from"),
+    ("flipper", "flipper: {position: [300, -300, 150], io: 7, done_io: 7, program_io: 11, program_bits: 3}",
+     "done_io must be a whole number from 1001"),
+    ("flipper", "flipper: {position: [300, -300, 150], io: 12, done_io: 1007, program_io: 11, program_bits: 3}",
+     "start output is one of its program outputs"),
+    ("flipper", "flipper: {position: [300, -300], io: 7, done_io: 1007, program_io: 11, program_bits: 3}",
+     r"position must be \[x, y, z\]"),
 ])
 def test_bad_workcell_numbers_are_named(tmp_path, section, bad, message):
     import re
@@ -351,7 +357,7 @@ def test_a_second_subassembly_is_built_where_the_first_freed_the_tray(tmp_path):
     assert reclaimed["from"] == ["channel_a", "pin_a"] and reclaimed["free_radius"] >= reclaimed["needed_radius"]
     assert locs["pick.sub_pin_b"][:3] == locs["place.pin_b"][:3]   # the join picks it there
     text = (tmp_path / "two_handed.v2").read_text()
-    assert "turn the partial assembly" in text and "join channel_b, pin_b onto channel_a, pin_a" in text
+    assert "the flipper turns the work" in text and "join channel_b, pin_b onto channel_a, pin_a" in text
 
 
 def _cell_with_tray(size):

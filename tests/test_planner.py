@@ -314,32 +314,32 @@ def test_the_planner_asks_the_workcell_which_way_a_part_can_come_in(write):
 
 def test_the_gearbox_is_planned_by_turning_the_work_between_steps():
     """The shafts go in from the back (+x), the bearings, gears and cover from the open
-    side (-x); the SCARA only moves straight down. The planner turns the housing -x up
-    for the shafts, then x up for the rest, each time onto a nest of that orientation,
-    and every step then comes straight down in the cell."""
+    side (-x); the SCARA only moves straight down. The housing is placed -x up (on a nest
+    for the shafts' ends) for the shafts, then the work is turned x up for the rest, onto
+    a nest of that orientation, and every step comes straight down in the cell."""
     asm = load_assembly("gearbox")
     plan = plan_assembly(asm)
+    assert plan.orientation.name == plan.steps[0].orientation.name == "-x up"
     turns = [s for s in plan.steps if s.reorient]
-    assert [(s.reorient.start, s.reorient.to) for s in turns] == [("upright", "-x up"), ("-x up", "x up")]
-    assert plan.cost["reorientations"] == 2
-    assert {tuple(s.direction) for s in plan.steps} >= {(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)}
+    assert [(s.reorient.start, s.reorient.to) for s in turns] == [("-x up", "x up")]
+    assert plan.cost["reorientations"] == 1 and plan.cost["inversions"] == 0
+    assert {tuple(s.direction) for s in plan.steps} == {(1.0, 0.0, 0.0), (-1.0, 0.0, 0.0)}
     for s in plan.steps:
         down = np.asarray(s.orientation.rotation) @ np.asarray(s.direction)
         assert np.allclose(down, (0.0, 0.0, -1.0)), (s.index, down)
-    shafts = next(s for s in plan.steps if "input_shaft" in s.moving)
-    assert shafts.reorient is not None and shafts.orientation.name == "-x up"
     assert max(s.index for s in plan.steps if "input_shaft" in s.moving) < min(
         s.index for s in plan.steps if "input_bearing" in s.moving)
-    # each turn is onto the fixture of its orientation, and the turn's rotation takes the
-    # old world_from_design to the new one
+    # the turn is onto the fixture of its orientation, and its rotation takes the old
+    # world_from_design to the new one
     for s in turns:
         fx = next(f for f in plan.fixtures if f.name == s.reorient.fixture)
         assert np.allclose(fx.up, s.orientation.up)
         before = next(t for t in plan.steps if t.index == s.index - 1).orientation.rotation
         assert np.allclose(np.asarray(s.reorient.rotation) @ np.asarray(before), s.orientation.rotation)
-    # the shafts' heads stand on the floors of the x-up nest: nothing else holds them
-    assert set(next(f for f in plan.fixtures if f.up == (1.0, 0.0, 0.0)).floors) >= {"input_shaft", "output_shaft"}
-    assert any("turned -x up before step 1 (input_shaft)" in e for e in plan.explanation)
+    # turned head down, the shafts stand on the floors of the x-up nest: nothing else holds them
+    assert set(next(f for f in plan.fixtures if f.up == (1.0, 0.0, 0.0)).floors) == {"input_shaft", "output_shaft"}
+    assert any(e.startswith("the base placed -x up") for e in plan.explanation)
+    assert any("turned x up before step 3 (input_bearing)" in e for e in plan.explanation)
     again = type(plan).from_data(plan.to_data(), plan.source)
     assert again.steps == plan.steps
     # the turn is the rules' to ask for

@@ -1,6 +1,7 @@
 """The simulation stage: the cell, the executor, the V+ interpreter and their verdicts."""
 
 import copy
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -315,3 +316,34 @@ def test_a_flat_piece_is_dropped_not_handed_to_qhull():
     cube = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
     pieces = Pieces((flat, cube, flat[:3]), "vhacd")
     assert len(pieces.hulls) == 1 and ConvexHull(pieces.hulls[0]).volume == pytest.approx(1.0)
+
+
+def test_the_gearbox_assembles_from_its_vplus_program_with_the_work_turned():
+    """The gearbox's plan places the housing -x up for the shafts and turns it x up for
+    the rest, onto a nest of that orientation. The V+ program selects the flipper's
+    program on its program outputs, starts it and waits for its done input; the
+    interpreter turns the work only on that, the other orientation's nest is stowed, and
+    every step ends at the design pose. The housing's opening is the cover's fit hole;
+    it is not filled for the sim, since the bearings and gears are in there too."""
+    import archimedes
+
+    asm = load_assembly("gearbox")
+    program = archimedes.compile_plan(archimedes.plan_assembly(asm), asm)
+    text = program.texts["vplus"]
+    assert text.count("    BITS 11, 3 = 1\n    SIGNAL 7\n    WAIT SIG(1007)\n    SIGNAL -7\n") == 1
+    assert "BITS 11, 3 = 2" not in text
+    with quiet_stdout():
+        result = archimedes.simulate_program(program, target="vplus", frames=False)
+    assert result.ok, result.verdict
+    log = result.log
+    turns = [a for s in log["steps"] for a in s["actions"] if a["action"] == "invert"]
+    assert [(a["up"], a["parts"]) for a in turns] == [([1.0, 0.0, 0.0], ["housing", "input_shaft", "output_shaft"])]
+    final = _final(log)
+    assert len(final) == 8 and all(v["position_mm"] <= 0.5 and v["angle_deg"] <= 2.0 for v in final.values())
+    # a program that waits on the flipper without starting it would hang a controller
+    stuck = text.replace("    SIGNAL 7\n    WAIT SIG(1007)", "    WAIT SIG(1007)", 1)
+    from archimedes.sim.vplus import VplusError
+    with pytest.raises(VplusError, match=r"WAIT SIG\(1007\) waits for ever"):
+        with quiet_stdout():
+            archimedes.simulate_program(dataclasses.replace(program, texts={**program.texts, "vplus": stuck}),
+                                        target="vplus", frames=False)

@@ -10,6 +10,7 @@ the actions into its program through its skeletons.
 from __future__ import annotations
 
 import json
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -175,9 +176,7 @@ class Compilation:
                          "items_id": " ".join(ident(p) for p in s.items)})
             up = s.orientation.up
             if up != orientation:
-                body.append({"action": "invert", "index": s.index + 1, "up": " ".join(f"{x:g}" for x in up),
-                             "flip_io": w.get("flipper", {}).get("io", 7),
-                             "flipper": loc("flip", f"s{s.index}", w.get("flipper", {}).get("position", self.station))})
+                body.append(self._turn(s, loc))
                 orientation = up
             need = self.tool_of_step(s)
             if need != tool:
@@ -219,6 +218,36 @@ class Compilation:
         self.locations[target.name] = locs
         self.location_tools[target.name] = tool_of
         return out
+
+    @cached_property
+    def turns(self) -> list[tuple[int, tuple]]:
+        """The flipper's program: each turn of the work, in the plan's order, as (the step
+        it comes before, the up axis it turns to); program k is the k-th of them."""
+        out, now = [], self.plan.steps[0].orientation.up if self.plan.steps else None
+        for s in self.plan.steps:
+            if s.orientation.up != now:
+                out.append((s.index, s.orientation.up))
+                now = s.orientation.up
+        return out
+
+    def _turn(self, s, loc) -> dict:
+        """The action that has the flipper turn the work before step ``s``."""
+        flip = self.cell.data.get("flipper")
+        if flip is None:
+            raise InputError(f"step {s.index + 1} needs the work turned, and workcell '{self.cell.name}' "
+                             "has no flipper", "workcell")
+        program = [i for i, _ in self.turns].index(s.index) + 1
+        if program >= 2 ** flip["program_bits"]:
+            raise InputError(f"the plan turns the work {len(self.turns)} times; the flipper's "
+                             f"{flip['program_bits']} program inputs select at most {2 ** flip['program_bits'] - 1}",
+                             f"workcell '{self.cell.name}'")
+        r = s.reorient
+        return {"action": "invert", "index": s.index + 1, "up": " ".join(f"{x:g}" for x in s.orientation.up),
+                "program": program, "flip_io": flip["io"], "done_io": flip["done_io"],
+                "program_io": flip["program_io"], "program_bits": flip["program_bits"],
+                "turn": f"from {r.start} to {r.to}" + (f", onto {r.fixture}" if r.fixture else "") if r else
+                        f"to ({' '.join(f'{x:g}' for x in s.orientation.up)}) up",
+                "flipper": loc("flip", f"s{s.index}", flip["position"])}
 
     def model_name(self, target: str, ident: str) -> str:
         """The model's name that ``ident`` spells in ``target``'s program (itself if the

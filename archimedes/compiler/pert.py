@@ -56,10 +56,12 @@ def schedule(durations: dict[int, float], edges) -> Schedule:
 
 
 def one_robot(order: list[int], durations: dict[int, float], tools: dict[int, str], ups: dict[int, tuple],
-              labels: dict[int, tuple[str, str]], change_s: float, invert_s: float) -> list[dict]:
+              labels: dict[int, tuple[str, str]], change_s: float, invert_s: float,
+              turn_s: dict[int, float] | None = None) -> list[dict]:
     """What one robot does, in the plan's order: each step after the one before it, with
     a tool change between steps that use different tools and a turn of the work where
-    the orientation changes. Rows as :func:`~archimedes.viz.charts.gantt_svg` reads them;
+    the orientation changes (``turn_s``: a step's own turn, the plan's ``reorient``;
+    else ``invert_s``). Rows as :func:`~archimedes.viz.charts.gantt_svg` reads them;
     the last row's ``earliest_finish`` is the robot's time."""
     rows, t, tool, up = [], 0.0, None, ups[order[0]] if order else None
 
@@ -72,7 +74,8 @@ def one_robot(order: list[int], durations: dict[int, float], tools: dict[int, st
 
     for i in order:
         if ups[i] != up:
-            task("", "turn", "the work, " + " ".join(f"{x:g}" for x in ups[i]) + " up", invert_s, True)
+            task("", "turn", "the work, " + " ".join(f"{x:g}" for x in ups[i]) + " up",
+                 (turn_s or {}).get(i, invert_s), True)
             up = ups[i]
         if tool is not None and tools[i] != tool:
             task("", "tool change", f"{tool} -> {tools[i]}", change_s, True)

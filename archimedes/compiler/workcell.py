@@ -151,6 +151,21 @@ def _check_force_sensor(section, where: Where) -> None:
         raise where.error("press_di must be a sensor input from 1002 to 1512 (1001 is the guard's)")
 
 
+def _check_flipper(section, where: Where) -> None:
+    check_keys(section, {"position", "io", "done_io", "program_io", "program_bits"}, where,
+               {"position", "io", "done_io", "program_io", "program_bits"})
+    pos = section["position"]
+    if not (isinstance(pos, list) and len(pos) == 3
+            and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in pos)):
+        raise where.at(section, "position").error("position must be [x, y, z] in mm")
+    for key, lo, hi in (("io", 1, 512), ("done_io", 1001, 1512), ("program_io", 1, 512), ("program_bits", 1, 8)):
+        v = section[key]
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise where.at(section, key).error(f"{key} must be a whole number from {lo} to {hi}")
+    if section["program_io"] <= section["io"] < section["program_io"] + section["program_bits"]:
+        raise where.at(section, "io").error("the flipper's start output is one of its program outputs")
+
+
 def _check_insertion(section, where: Where) -> None:
     check_keys(section, {"approach_margin_mm", "speed_by_clearance"}, where,
                {"approach_margin_mm", "speed_by_clearance"})
@@ -181,6 +196,8 @@ def load_workcell(path: str | Path | None = None) -> Workcell:
                       "assembly_station", "tray", "camera", "flipper", "simulation"}, where.at(cell), {"robot", "tools", "assembly_station", "tray"})
     if "insertion" in cell:
         _check_insertion(cell["insertion"], where.at(cell, "insertion"))
+    if "flipper" in cell:
+        _check_flipper(cell["flipper"], where.at(cell, "flipper"))
     robot = cell["robot"]
     check_keys(robot, {"kind", "base", "link_1", "link_2", "flange_height", "joints", "max_speed_mm_s",
                        "payload_g", "approach_cone_deg"}, where.at(robot), {"link_1", "link_2", "flange_height", "joints"})

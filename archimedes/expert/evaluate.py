@@ -119,6 +119,7 @@ class Evaluator:
         turns = dict(turns or {})
         for o in (orientation, *turns.values()):
             self._check(sequence, o)
+        orientation = turns.pop(0, orientation)      # a turn before the first step: placed that way
         up = np.array(ORIENTATIONS[orientation])
         engine = build_engine(self.params, self.rule_dirs, self.disabled)
         engine.reset()

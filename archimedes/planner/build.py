@@ -96,9 +96,11 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
     """The plan of a search outcome (one assembly in one orientation); ``modeler``
     answers each fit's engagement and clearance."""
     ev = outcome.evaluation
-    orient = orientation_data(outcome.orientation)
     turns = {k: (o, why) for k, o, why in outcome.turns}
-    steps, costed, now = [], [], outcome.orientation
+    # a turn before the first step is the base placed that way: the plan starts in it
+    now = turns.pop(0, (outcome.orientation, ""))[0]
+    orient = orientation_data(now)
+    steps, costed = [], []
     for i, op in enumerate(ev.operators):
         items = [ev.sequence[k] for k in range(op["first_step"], op["last_step"] + 1)]
         reorient = None
@@ -195,8 +197,11 @@ def order_explanation(outcome) -> list[str]:
     if outcome.inversions:
         lines.append(f"inverted, as the reorder rules asked: {'; '.join(outcome.inversions[:3])}")
     for k, to, why in outcome.turns:
-        lines.append(f"turned {NAMES[to]} before step {k} ({outcome.sequence[k]}), as the reorder rules "
-                     f"asked: {why}; the turned work was judged again for support and toppling")
+        if k == 0:
+            lines.append(f"the base placed {NAMES[to]}, as the reorder rules asked for the next step: {why}")
+        else:
+            lines.append(f"turned {NAMES[to]} before step {k} ({outcome.sequence[k]}), as the reorder rules "
+                         f"asked: {why}; the turned work was judged again for support and toppling")
     for kind in sorted(seen):
         f = seen[kind]
         lines.append(f"{count[kind]} candidate step(s) rejected for {kind}, e.g. {f['reason']}")

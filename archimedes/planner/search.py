@@ -214,7 +214,10 @@ class Controller:
                 # the rules may ask to turn the work first, so that x comes in from above
                 for to, why in self._turns(step, now) if prefix and self.turning else ():
                     out.nodes += 1
-                    turned = ev.check_turn(prefix, to)
+                    # with only the base placed, and never turned, it is placed that way
+                    # instead: no turn at all
+                    first = len(prefix) == 1 and not turns
+                    turned = ev.check_step([], prefix[0], to) if first else ev.check_turn(prefix, to)
                     if not turned.feasible:
                         note(turned, to, steer=False)
                         continue
@@ -222,12 +225,20 @@ class Controller:
                     if not after.feasible:
                         note(after, to, steer=False)
                         continue
-                    ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
-                                "orientation": to, "from": now})
-                    turns.append((len(prefix), to, why))
+                    if first:
+                        base_op = ops[0]
+                        ops[0] = dict(turned.operator or base_op, orientation=to)
+                        turns.append((0, to, why))
+                    else:
+                        ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
+                                    "orientation": to, "from": now})
+                        turns.append((len(prefix), to, why))
                     found = extend(prefix, placed, x, after, to) or found
                     turns.pop()
-                    ops.pop()
+                    if first:
+                        ops[0] = base_op
+                    else:
+                        ops.pop()
             if not found:
                 failed.add(key)
             return found

@@ -271,8 +271,11 @@ def _fillable(ring: np.ndarray, lo: float, hi: float, turn, back, fit_holes, oth
         return False
     plug = mf.Manifold.extrude(mf.CrossSection([ring[::-1].tolist()]), float(hi - lo)).translate((0, 0, float(lo)))
     plug = plug.transform(np.linalg.inv(turn)[:3, :].tolist())
-    if any(h.partner is not None and (plug ^ h.partner).volume() > 1e-6 for h in fit_holes):
-        return True                                    # the partner of a fit reaches in
+    partners = [h.partner for h in fit_holes if h.partner is not None]
+    if any((plug ^ partner).volume() > 1e-6 for partner in partners):
+        # the partner of a fit reaches in: filled, unless other parts are in there too
+        # (a housing's opening takes its cover's spigot, and the gears inside)
+        others = [o for o in others if not any(o is partner for partner in partners)]
     return all((plug ^ other).volume() <= 1e-6 for other in others)
 
 

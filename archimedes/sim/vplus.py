@@ -11,7 +11,10 @@ by execution, not only by its syntax. The subset:
 * motions ``MOVE``/``MOVES`` (joint / straight), ``APPRO``/``APPROS loc, d`` and
   ``DEPART``/``DEPARTS d`` (along the tool's z axis), ``SPEED n [MMPS] [ALWAYS]``;
 * ``SIGNAL`` outputs, mapped through the workcell's I/O (gripper, vacuum, tool changer,
-  laser), ``DELAY``, ``TYPE``;
+  laser, the flipper's start), ``BITS first, n = value`` (the flipper's program
+  outputs), ``WAIT SIG(n)`` on an input a device of the cell sets (the flipper's done:
+  a wait for one that nothing sets is an error, where a controller would hang),
+  ``DELAY``, ``TYPE``;
 * ``REACTI di`` / ``IGNORE di`` on one of the force sensor's inputs (1001, set above the
   cell's guard threshold; the press input, set above its press threshold): while armed,
   a motion stops as soon as the sensed force passes that threshold (the subset's
@@ -226,6 +229,10 @@ class Interpreter:
                 if key in t:
                     self.io[int(t[key])] = (action, name)
         self.io[int(cell.data["tool_changer"]["lock_io"])] = ("lock", None)
+        self.flipper = cell.data.get("flipper")
+        self.inputs: dict[int, bool] = {}           # what the cell's devices report
+        if self.flipper:
+            self.io[int(self.flipper["io"])] = ("flip", None)
 
     def _split(self, text: str) -> dict[str, tuple[list[str], list[tuple[int, str]]]]:
         programs, cur, body = {}, None, []
@@ -327,6 +334,24 @@ class Interpreter:
             self.armed.add(int(rest))
         elif word == "IGNORE":
             self.armed.discard(int(rest))
+        elif word == "BITS":
+            m = re.match(r"^(\d+), (\d+) = (\d+)$", rest)
+            if not m:
+                raise VplusError(f"bad BITS: {line}", where)
+            first, n, value = (int(g) for g in m.groups())
+            if value >= 2 ** n:
+                raise VplusError(f"BITS {first}, {n} cannot hold {value}", where)
+            for i in range(n):
+                self.outputs[first + i] = bool(value >> i & 1)
+        elif word == "WAIT":
+            m = re.match(r"^SIG\((-?\d+)\)$", rest)
+            if not m:
+                raise VplusError(f"bad WAIT: {line}", where)
+            sig = int(m.group(1))
+            if self.inputs.get(abs(sig), False) != (sig > 0):
+                # the controller would wait here for ever: nothing in the cell changes it
+                raise VplusError(f"WAIT SIG({sig}) waits for ever: nothing in the cell sets input {abs(sig)} "
+                                 f"{'on' if sig > 0 else 'off'} here", where)
         elif word == "DELAY":
             r.cell.settle(Expr(rest, env, where).value())
         elif word == "TYPE":
@@ -423,11 +448,30 @@ class Interpreter:
         else:
             r.move_to(pose, straight, speed)
 
+    def _flip(self, on: bool):
+        """The flipper's start output: on, it runs the program its program outputs select
+        (program k: the plan's k-th turn of the work) and reports done; off, it drops done."""
+        f = self.flipper
+        done = int(f["done_io"])
+        if not on:
+            self.inputs[done] = False
+            return
+        k = _flip_program(self.outputs, int(f["program_io"]), int(f["program_bits"]))
+        turns = self.runner.comp.turns
+        if not 1 <= k <= len(turns):
+            raise VplusError(f"the flipper has no program {k} (the plan turns the work {len(turns)} times)",
+                             self.source)
+        self.runner.invert(turns[k - 1][1])
+        self.inputs[done] = True
+
     def _signal(self, s: int):
         on = s > 0
         action, tool = self.io.get(abs(s), (None, None))
         r = self.runner
         self.outputs[abs(s)] = on
+        if action == "flip":
+            self._flip(on)
+            return
         if action is None or not on and action != "lock":
             return
         if tool is not None and r.cell.tool != tool:
@@ -440,6 +484,10 @@ class Interpreter:
             r.weld()
         elif action == "lock":
             r.lock_tool() if on else r.unlock_tool()
+
+
+def _flip_program(outputs: dict[int, bool], first: int, bits: int) -> int:
+    return sum(1 << i for i in range(bits) if outputs.get(first + i, False))
 
 
 def _split_top(text: str, sep: str) -> list[str]:

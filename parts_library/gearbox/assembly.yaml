@@ -3,6 +3,8 @@
 # enter from the back (+x) through bores in the back wall; bearings and gears go in
 # through the side opening (-x), and the side cover closes it, its spigot holding the
 # shaft ends. The cover's direction is not declared anywhere: it follows from the spigot.
+# The bearings (15.6 mm) stand 0.4 mm apart: 16 mm ones touched rim to rim on the 16 mm
+# centres, and in the cell the second one landed on the first.
 assembly: gearbox
 units: mm
 description: Two-shaft spur gearbox with a side cover (8 parts)
@@ -36,11 +38,11 @@ parts:
 
   - name: input_bearing
     category: bearing
-    shape: {stepped_cylinder: [[16, 4]], holes: [{diameter: 10.02}], rotate: [0, 90, 0]}
+    shape: {stepped_cylinder: [[15.6, 4]], holes: [{diameter: 10.02}], rotate: [0, 90, 0]}
     pose: {translate: [-26, 0, 14]}
   - name: output_bearing
     category: bearing
-    shape: {stepped_cylinder: [[16, 4]], holes: [{diameter: 10.02}], rotate: [0, 90, 0]}
+    shape: {stepped_cylinder: [[15.6, 4]], holes: [{diameter: 10.02}], rotate: [0, 90, 0]}
     pose: {translate: [-26, 0, 30]}
 
   - name: input_gear

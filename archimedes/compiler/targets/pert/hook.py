@@ -36,7 +36,8 @@ def write(plan, params: dict, tools: dict[int, str], out_dir: Path) -> list[str]
     writer.writerows(rows)
     d = params["durations"]
     robot = one_robot([s.index for s in plan.steps], durations, tools, {s.index: s.orientation.up for s in plan.steps},
-                      {r["step"]: (r["operator"], r["parts"]) for r in rows}, d["tool_change"], d["invert"])
+                      {r["step"]: (r["operator"], r["parts"]) for r in rows}, d["tool_change"], d["invert"],
+                      {s.index: s.reorient.duration_s for s in plan.steps if s.reorient})
     robot_s = robot[-1]["earliest_finish"] if robot else 0.0
     files = {"schedule.csv": buf.getvalue(),
              "schedule.json": json.dumps({"makespan_s": sched.makespan, "critical_path": sched.critical_path,

@@ -22,6 +22,8 @@ RAPID = {
     "assign": re.compile(rf"^{RNAME}(\{{[^}}]*\}})? := .+;$"),
     "search": re.compile(rf"^SearchL \\Stop, {RNAME}, {RNAME}, ({RNAME}), v\d+, {RNAME};$"),
     "setdo": re.compile(rf"^SetDO {RNAME}, [01];$"),
+    "setgo": re.compile(rf"^SetGO {RNAME}, \d+;$"),
+    "waitdi": re.compile(rf"^WaitDI {RNAME}, [01];$"),
     "wait": re.compile(rf"^WaitTime {NUM};$"),
     "tpwrite": re.compile(r'^TPWrite "[^"]*";$'),
     "call": re.compile(rf"^{RNAME}( .*)?;$"),

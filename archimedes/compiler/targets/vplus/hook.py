@@ -20,6 +20,8 @@ VPLUS = {
     "signal": re.compile(r"^SIGNAL -?\d+(, -?\d+)*$"),
     "tool": re.compile(rf"^TOOL (?:TRANS\({NUM}, {NUM}, {NUM}, {NUM}, {NUM}, {NUM}\)|NULL)$"),
     "reacti": re.compile(r"^(REACTI|IGNORE) \d+$"),
+    "bits": re.compile(r"^BITS \d+, \d+ = \d+$"),
+    "wait": re.compile(r"^WAIT SIG\(-?\d+\)$"),
     "speed": re.compile(rf"^SPEED {NUM}( MMPS)?( ALWAYS)?$"),
     "delay": re.compile(rf"^DELAY {NUM}$"),
     "type": re.compile(r'^TYPE "[^"]*"$'),
