@@ -140,7 +140,8 @@ def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), bu
                   clock: StageClock | None = None, workcell=None, **options):
     """Stages 2 to 4: the relations, the rules and the planner, for ``workcell`` (a
     :class:`~archimedes.compiler.workcell.Workcell`, a path, or the default), whose
-    robot's approach cone decides which steps can be made. Returns the
+    robot's approach cone decides which steps can be made, and whose flipper (if it has
+    one) lets the planner turn the work between steps. Returns the
     :class:`~archimedes.planner.plan.Plan`; ``options`` as
     :func:`archimedes.planner.planning.plan_assembly` takes them (``split``, ``ask``,
     ``discovery``, ``open_modeler``)."""
@@ -149,7 +150,7 @@ def plan_assembly(asm, params: dict | None = None, rule_dirs=(), disabled=(), bu
     # the planner asks the workcell which way its robot can move a part
     cell = _workcell(workcell)
     return plan(asm, params, rule_dirs, disabled, budget, clock=clock, approach_cone_deg=cell.approach_cone_deg,
-                **options)
+                can_turn=cell.can_turn, **options)
 
 
 def compile_plan(plan, asm, workcell=None, targets=None, out=None, params: dict | None = None, modeler=None,

@@ -372,3 +372,19 @@ def test_a_shaft_through_a_housing_is_planned_in_two_directions():
     assert [s.index for s in plan.steps if s.reorient] == [2]
     assert [(f.name, f.floors) for f in plan.fixtures] == [("nest_plate_px", ("shaft",))]
     assert plan.cost["fixtures"] == 1 and plan.search["best_cost"] == plan.cost["total"]
+
+
+def test_a_cell_without_a_flipper_never_turns_the_work(tmp_path):
+    """The planner asks the workcell whether it can turn the work: without a flipper the
+    gearbox, which needs a turn, has no plan."""
+    import re
+
+    from archimedes.pipeline import plan_assembly as plan_for_cell
+    from archimedes.resources import data_dir
+
+    text = (data_dir("knowledge_base") / "workcell.yaml").read_text()
+    cell = tmp_path / "no_flipper.yaml"
+    cell.write_text(re.sub(r"\n  flipper: \{[^\n]*\}", "", text))
+    assert "flipper:" not in cell.read_text()
+    with pytest.raises(PlanningError, match="cannot come in from above"):
+        plan_for_cell(load_assembly("gearbox"), workcell=cell, discovery=False)

@@ -167,7 +167,8 @@ class Compilation:
         out = [{"action": "header", "program": ident(self.asm.name),
                 "assembly": self.asm.name, "plan_version": plan.schema, "source": Path(plan.source).name,
                 "steps": len(plan.steps), "speed": 50, "fixtures": ", ".join(f.name for f in plan.fixtures) or "none",
-                "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools]}]
+                "tools": [{"tool_name": t, "tcp": f"{self.tcp[t]:g}", "half": f"{self.tcp[t] / 2:g}"} for t in tools],
+                "flipper_programs": self.flipper_programs()}]
         body, tool, orientation = [], None, plan.steps[0].orientation.up if plan.steps else (0, 0, 1)
         rack = np.array(w["tool_changer"]["rack"], float)
         names = list(tools)
@@ -241,13 +242,16 @@ class Compilation:
             raise InputError(f"the plan turns the work {len(self.turns)} times; the flipper's "
                              f"{flip['program_bits']} program inputs select at most {2 ** flip['program_bits'] - 1}",
                              f"workcell '{self.cell.name}'")
-        r = s.reorient
         return {"action": "invert", "index": s.index + 1, "up": " ".join(f"{x:g}" for x in s.orientation.up),
                 "program": program, "flip_io": flip["io"], "done_io": flip["done_io"],
                 "program_io": flip["program_io"], "program_bits": flip["program_bits"],
-                "turn": f"from {r.start} to {r.to}" + (f", onto {r.fixture}" if r.fixture else "") if r else
-                        f"to ({' '.join(f'{x:g}' for x in s.orientation.up)}) up",
-                "flipper": loc("flip", f"s{s.index}", flip["position"])}
+                "turn": _turn_words(s), "flipper": loc("flip", f"s{s.index}", flip["position"])}
+
+    def flipper_programs(self) -> list[dict]:
+        """The flipper's recipe, for a program's header: program k, the turn, its step."""
+        steps = {s.index: s for s in self.plan.steps}
+        return [{"flip_program": k + 1, "flip_turn": _turn_words(steps[i]), "flip_step": i + 1}
+                for k, (i, _) in enumerate(self.turns)]
 
     def model_name(self, target: str, ident: str) -> str:
         """The model's name that ``ident`` spells in ``target``'s program (itself if the
@@ -389,6 +393,15 @@ class Compilation:
                 "moving": ", ".join(parts), "tool": f"t_{self.grasps[parts[0]].tool}"}
         out.append(step)
         return out
+
+
+def _turn_words(s) -> str:
+    """How the work is turned before step ``s``: the plan's reorientation, or (a join's
+    base turned over) the axis that comes up."""
+    r = s.reorient
+    if r is None:
+        return f"to ({' '.join(f'{x:g}' for x in s.orientation.up)}) up"
+    return f"from {r.start} to {r.to}" + (f", onto {r.fixture}" if r.fixture else "")
 
 
 def _several(parts: list[str], shown: int = 4) -> str:

@@ -112,6 +112,11 @@ class Workcell:
         return float(self.data["robot"].get("approach_cone_deg", 0.0))
 
     @property
+    def can_turn(self) -> bool:
+        """Whether the cell has a flipper to turn the work between steps."""
+        return self.data.get("flipper") is not None
+
+    @property
     def press(self) -> tuple[int, float] | None:
         """``(input, newtons)``: the force sensor's press threshold and the input it sets;
         ``None`` when the cell cannot press a fit."""

@@ -17,7 +17,7 @@ from .search import Controller, PlanningError
 
 
 def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldModeler, clock=None,
-                approach_cone_deg: float = 0.0):
+                approach_cone_deg: float = 0.0, can_turn: bool = True):
     with stage_of(clock)("relations"):
         modeler = open_modeler(asm)
         rel = analyze(asm, modeler)
@@ -27,14 +27,14 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
     def cost_fn(step_ops, orientation, fixtures):
         return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
 
-    ctl = Controller(ev, sig, cost_fn, budget_nodes=budget)
+    ctl = Controller(ev, sig, cost_fn, budget_nodes=budget, turning=can_turn)
     return ctl, rel, modeler
 
 
 def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disabled=(),
                   budget: int | None = None, split=None, ask=None, discovery: bool = True,
                   open_modeler=ManifoldModeler, clock: StageClock | None = None,
-                  approach_cone_deg: float = 0.0) -> Plan:
+                  approach_cone_deg: float = 0.0, can_turn: bool = True) -> Plan:
     """Plan ``asm``: the :class:`~archimedes.planner.plan.Plan`, with the geometry of
     the fixtures it designed.
 
@@ -42,11 +42,14 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     given; else ``ask(asm, reason)`` if given (the interactive prompt); else, with
     ``discovery``, the split the relations found; else :class:`PlanningError`.
     ``open_modeler(asm)`` gives the modeler (in-process by default, or a TCP client);
-    ``clock`` times the "relations" and "plan" stages.
+    ``clock`` times the "relations" and "plan" stages. ``approach_cone_deg`` and
+    ``can_turn`` are the workcell's: how far off straight down its robot moves a part,
+    and whether a flipper may turn the work between steps.
     """
     params = params or load_params()
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
-    ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock, approach_cone_deg)
+    ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock, approach_cone_deg,
+                                    can_turn)
     with stage_of(clock)("plan"):
         if any(g.kind == "interlocked" for g in rel.groups):
             raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
@@ -72,7 +75,8 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
                 halves = (list(group.split[0]), list(group.split[1]))
         if halves is None:
             raise PlanningError(f"no plan: {reason}; give --split A,B,... or plan --interactive", asm.source)
-        return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler)
+        return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler,
+                                approach_cone_deg=approach_cone_deg, can_turn=can_turn)
 
 
 def _reason(outcome) -> str:
@@ -119,7 +123,8 @@ def _sub(asm: Assembly, parts, name) -> Assembly:
                     source=asm.source, input_units=asm.input_units)
 
 
-def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler) -> Plan:
+def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler,
+                     approach_cone_deg: float = 0.0, can_turn: bool = True) -> Plan:
     """Plan each half on its own, then join them: the half that can move off the other
     along some direction is brought in along the reverse, from above."""
     a, b = halves
@@ -138,7 +143,7 @@ def _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reas
     sub_plans, meshes = [], {}
     for parts, name in ((stay, f"{asm.name}_base"), (move, f"{asm.name}_moving")):
         half = plan_assembly(_sub(asm, parts, name), params, rule_dirs, disabled, budget, discovery=False,
-                             open_modeler=open_modeler)
+                             open_modeler=open_modeler, approach_cone_deg=approach_cone_deg, can_turn=can_turn)
         sub_plans.append(half.to_data())
         meshes.update({f.name: f.stl_data for f in half.fixtures})
     base_plan, moving_plan = sub_plans

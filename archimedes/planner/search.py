@@ -10,6 +10,12 @@ twice. The ladder, cheapest first: upright; inverted, when a rule asked for it (
 reorder rules' ``invert``: disable them and no plan is ever inverted); then fixtures
 designed for the infeasibilities met (nest plate, cradles); then a split into two
 subassemblies.
+
+Within a sequence the work may be turned between steps: when a step has no entry from
+above, the rules' ``turn`` reorders name the axes that would bring one of its approaches
+straight down; the turned work is judged again by the rules (``Evaluator.check_turn``)
+before the step is, the turn is costed, and the orientation is part of the search state.
+Fixtures belong to an orientation, and are designed for each one the search met.
 """
 
 from __future__ import annotations

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fileio import atomic_write
+from ..transforms import apply
 from .cell import S
 
 WIDE = (360, 300)
@@ -28,6 +29,7 @@ class Recorder:
         self.next_t = 0.0
         self.frames: list[np.ndarray] = []
         self.keys: list[tuple[int, str, np.ndarray]] = []
+        self._framings: dict[tuple, tuple[float, float]] = {}
         cell.observers.append(self._tick)
         runner.on_step_end.append(self._key)
 
@@ -63,12 +65,24 @@ class Recorder:
                                             lightDirection=[0.4, -0.5, 1.0], shadow=0, physicsClientId=cid)
         return np.asarray(rgba, np.uint8).reshape(size[1], size[0], 4)[:, :, :3]
 
+    def _framing(self, up) -> tuple[float, float]:
+        """The close-up's aim (mm above the station) and distance for the assembly standing
+        with ``up`` up: 8 mm and 95 mm, or more for a tall or wide one (a turned gearbox)."""
+        if up not in self._framings:
+            comp = self.cell.comp
+            v = apply(comp.frame(tuple(up), comp.station),
+                      np.concatenate([comp.asm.parts[p].design_vertices for p in comp.asm.names]))
+            size = float(max(np.ptp(v[:, 0]), np.ptp(v[:, 1]), np.ptp(v[:, 2])))
+            self._framings[up] = (max(8.0, float(np.ptp(v[:, 2])) / 2), max(95.0, 2.0 * size))
+        return self._framings[up]
+
     def render(self, caption: str) -> np.ndarray:
         cell = self.cell
         cell.pose_drawing()
         station = cell.comp.station
         wide = self._camera((300, 120, 60), 1900, 150, -42, WIDE)
-        close = self._camera(station + [0, 0, 8], 95, -35, -32, CLOSE, fov=40.0)
+        height, distance = self._framing(cell.up_now)
+        close = self._camera(station + [0, 0, height], distance, -35, -32, CLOSE, fov=40.0)
         frame = np.concatenate([wide, close], axis=1)
         return _caption(frame, caption)
 
