@@ -137,8 +137,7 @@ class Evaluator:
                 standing = next(f for f in self.state.static(turns[step]) if isinstance(f, Orientation))
                 engine.declare(standing)
                 up = np.array(ORIENTATIONS[turns[step]])
-                base = next(x for x in placed if not x.startswith("weld:"))
-                table = float((self.asm.parts[base].design_vertices @ up).min())
+                table = self.state.table(placed, up)
                 now = turns[step]
             first = len(engine.firings)
             since = max(engine.facts.keys(), default=-1) + 1
@@ -179,9 +178,8 @@ class Evaluator:
         prefixed = self._prefix_engine(orientation)
         engine = prefixed.set_prefix(prefix)
         welded = {x[5:] for x in prefix if x.startswith("weld:")}
-        parts = [x for x in prefix if not x.startswith("weld:")]
         # the support surface: the base of the first part, the one resting on the table
-        table = float((self.asm.parts[parts[0]].design_vertices @ up).min()) if parts else None
+        table = self.state.table(prefix, up)
         step = len(prefix)
         facts, _ = self.state.step(step, item, list(prefix), welded, up, orientation, table)
         engine.declare(*facts)

@@ -80,6 +80,17 @@ class StateFacts:
     def _cradled(self, part: str, up) -> bool:
         return any(part in f.holds for f in self._here(up))
 
+    def low(self, part: str, up) -> float:
+        """How high ``part``'s lowest point is along ``up`` (design frame)."""
+        return float((self.asm.parts[part].design_vertices @ up).min())
+
+    def table(self, placed, up) -> float | None:
+        """The support surface of the partial assembly ``placed`` with ``up`` up: the
+        underside of its first part, the base that rests on the table (None: nothing
+        placed yet)."""
+        base = next((x for x in placed if not x.startswith("weld:")), None)
+        return None if base is None else self.low(base, up)
+
     def static(self, orientation: str):
         """The facts that hold in every state: orientation, parameters, parts, welds."""
         yield Orientation(value=ORIENTATION_NAMES.get(orientation, orientation))
@@ -137,7 +148,7 @@ class StateFacts:
         support surface at ``table``: what it rests on and whether it is held sideways,
         how far it reaches below the table, and the free-standing column it tops."""
         rel = self.rel
-        low = float((self.asm.parts[p].design_vertices @ up).min())
+        low = self.low(p, up)
         on_table = low <= table + self.limits.gap or self._on_floor(p, up)
         rests_on = self._supports(p, state, up)
         down = tuple(float(-x) for x in up)
@@ -162,7 +173,7 @@ class StateFacts:
         kind ``turn`` and each part's support, on the support surface where the first
         part (the base) now rests. The rules judge its toppling and support again."""
         parts = [p for p in placed if not p.startswith("weld:")]
-        table = float((self.asm.parts[parts[0]].design_vertices @ up).min())
+        table = self.table(parts, up)
         facts = [State(step=step, placed=tuple(placed), new="", kind="turn",
                        orientation=ORIENTATION_NAMES.get(orientation, orientation))]
         state = set(parts)

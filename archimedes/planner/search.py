@@ -311,7 +311,7 @@ class Controller:
         for o in met:
             here = [f for f in failures if f.get("orientation", orientation) == o]
             up = np.array(ORIENTATIONS[o])
-            table = float((self.asm.parts[base].design_vertices @ up).min())
+            table = self.ev.state.low(base, up)
             suffix = "" if o == orientation else "_" + o.replace("+", "p").replace("-", "m")
             if any(f["kind"] == "support_surface" for f in here):
                 # every part that reaches below the base gets a pocket (a geometric fact);
@@ -327,7 +327,7 @@ class Controller:
                             and f.get("check") not in hopeless}
                 protruding = {}
                 for p in self.asm.names if o == orientation else sorted(met_here & set(self.asm.names)):
-                    low = float((self.asm.parts[p].design_vertices @ up).min())
+                    low = self.ev.state.low(p, up)
                     if low < table - 1e-6:
                         protruding[p] = table - low
                 # the work turned onto this nest: a part nothing holds from below (a shaft
