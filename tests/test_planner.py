@@ -108,6 +108,22 @@ def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
     assert s["first_sequence"].index("weld:disk_weld") < s["first_sequence"].index("cog_1")
 
 
+@pytest.mark.parametrize("name", ["tall_stack", "bracket"])
+def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
+    """Branch and bound (issue 21): an exhaustive search finds the same cheapest plan
+    whether or not prefixes that cannot beat it are cut, in fewer steps."""
+    from archimedes.planner import search
+
+    budget = 100_000                                  # both searches run to the end
+    bounded = plan_assembly(load_assembly(name), budget=budget).search
+    monkeypatch.setattr(search.Controller, "_least_step_cost", lambda self: None)
+    unbounded = plan_assembly(load_assembly(name), budget=budget).search
+    assert bounded["exhaustive"] and unbounded["exhaustive"]
+    assert bounded["best_cost"] == unbounded["best_cost"]
+    assert bounded["sequence"] == unbounded["sequence"]
+    assert bounded["nodes"] < unbounded["nodes"]
+
+
 def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):
     _, result = wheel_plan
     plan = result.to_data()

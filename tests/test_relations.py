@@ -242,6 +242,7 @@ def test_a_modelers_relations_are_computed_once():
 # --- the content-addressed relations cache (issue 21) -------------------------------------
 
 def test_cached_relations_give_the_same_plan_and_skip_the_stage(tmp_path, monkeypatch, run_cli):
+    from archimedes.modeler import geometry, manifold_modeler
     from archimedes.relations import analysis
 
     monkeypatch.setenv("ARCHIMEDES_CACHE_DIR", str(tmp_path / "cache"))
@@ -256,6 +257,14 @@ def test_cached_relations_give_the_same_plan_and_skip_the_stage(tmp_path, monkey
         raise AssertionError("the relations were computed again")
 
     monkeypatch.setattr(analysis, "_analyze", computed)
+    # nor is the modeler asked again what it told the planner: free distances, fits, rays
+    for owner, name in ((geometry, "free_distance"), (geometry, "collides"), (manifold_modeler, "sliding_fit"),
+                        (manifold_modeler.ManifoldModeler, "_rays_miss")):
+        def asked(*_, name=name):
+            raise AssertionError(f"the modeler's {name} was asked again")
+
+        asked.__name__ = name               # the modeler keeps answers by the query's name
+        monkeypatch.setattr(owner, name, asked)
     code, _, err = run_cli("plan", "pattern_wheel", "--out", tmp_path / "again.yaml")
     assert code == 0, err
     fresh = (tmp_path / "fresh.yaml").read_bytes()

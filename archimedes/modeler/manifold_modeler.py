@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
 from functools import lru_cache
 from typing import Sequence
 
@@ -16,7 +16,7 @@ from ..model.assembly import Assembly
 from ..resources import knowledge
 from ..transforms import apply, cross
 from . import geometry as g
-from .fits import FitLimits, sliding_fit
+from .fits import FitLimits, SlidingFit, sliding_fit
 from .protocol import Contact, Properties, RestingPose
 
 
@@ -84,6 +84,7 @@ class ManifoldModeler:
         self._poses: dict[tuple, tuple[RestingPose, ...]] = {}
         self._shapes: dict[tuple, tuple] = {}
         self._overlaps: dict[tuple, float] = {}
+        self._rays: dict[tuple, np.ndarray] = {}
         limits = model_tolerances()
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
@@ -188,10 +189,15 @@ class ManifoldModeler:
             out &= self._unblocked(pts.tobytes(), dirs.tobytes(), o)
         return out.tolist()
 
-    @lru_cache(maxsize=100_000)
     def _unblocked(self, points: bytes, directions: bytes, occluder: str) -> np.ndarray:
         """``[i, j]``: the ray from point i along direction j misses the occluder (each
         occluder is asked once per weld, however many partial assemblies it is in)."""
+        key = (points, directions, occluder)
+        if key not in self._rays:
+            self._rays[key] = self._rays_miss(points, directions, occluder)
+        return self._rays[key]
+
+    def _rays_miss(self, points: bytes, directions: bytes, occluder: str) -> np.ndarray:
         pts = np.frombuffer(points).reshape(-1, 3)
         dirs = np.frombuffer(directions).reshape(-1, 3)
         origins = (pts[:, None, :] + 2 * tol.contact * dirs[None]).reshape(-1, 3)   # off its own surface
@@ -278,6 +284,50 @@ class ManifoldModeler:
             poses.append(RestingPose(_t(n[k]), float(area[k]), h, m, tip))
         poses.sort(key=lambda p: (-round(p.tip_angle_deg, 6), p.down))
         return poses
+
+    # --- the answers as plain data (the relations cache keeps them) --------------------
+    def answers(self) -> dict:
+        """Every answer this modeler worked out that the planner asks for (free
+        distances, collisions, fits, tessellation overlaps, ray tests, resting poses),
+        as plain data that :meth:`learn` reads back: they depend only on the geometry."""
+        def hexed(key):
+            return [k.hex() if isinstance(k, bytes) else k for k in key]
+
+        def value(v):
+            if isinstance(v, SlidingFit):
+                return {"fit": dict(asdict(v), point=list(v.point))}
+            return v if v is None or isinstance(v, bool) else float(v)
+
+        return {
+            "along": [[hexed(k), value(v)] for k, v in self._local_along.items()],
+            "overlaps": [[hexed(k), v] for k, v in self._overlaps.items()],
+            "rays": [[hexed(k), v.astype(int).tolist()] for k, v in self._rays.items()],
+            "poses": [[hexed(k), [asdict(p) for p in v]] for k, v in self._poses.items()],
+        }
+
+    def learn(self, data: dict) -> None:
+        """Take the answers that :meth:`answers` gave (for this same geometry)."""
+        def unhexed(key, raw):
+            return tuple(bytes.fromhex(k) if i in raw else k for i, k in enumerate(key))
+
+        def value(v):
+            if isinstance(v, dict):
+                f = v["fit"]
+                clearance = None if f["clearance"] is None else float(f["clearance"])
+                return SlidingFit(float(f["engagement"]), tuple(float(x) for x in f["point"]), clearance,
+                                  str(f["role"]), float(f["lateral"]))
+            return v if v is None or isinstance(v, bool) else float(v)
+
+        for k, v in data["along"]:
+            self._local_along.setdefault(unhexed(k, (2, 3)), value(v))
+        for k, v in data["overlaps"]:
+            self._overlaps.setdefault(unhexed(k, (2,)), float(v))
+        for k, v in data["rays"]:
+            self._rays.setdefault(unhexed(k, (0, 1)), np.array(v, bool).reshape(len(v), -1))
+        for k, v in data["poses"]:
+            self._poses.setdefault(unhexed(k, (1,)), tuple(
+                RestingPose(tuple(p["down"]), p["support_area"], p["height"], p["margin"], p["tip_angle_deg"])
+                for p in v))
 
     def contacts(self, a: str, b: str) -> list[Contact]:
         key = self._pair_key(a, b)

@@ -3,12 +3,14 @@ sequence exists (an operator's split, or one discovered automatically)."""
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+
 from ..errors import InputError
 from ..expert.evaluate import Evaluator, load_params
 from ..expert.sequences import item_order
 from ..model.assembly import Assembly
 from ..modeler import ManifoldModeler
-from ..relations import analyze, direction_name
+from ..relations import analyze, cache, direction_name
 from ..timing import StageClock, stage_of
 from .build import build_plan, fit_of, orientation_data
 from .cost import estimate_ops, operator_seconds, plan_cost, step_operator
@@ -26,6 +28,8 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
 
     def cost_fn(step_ops, orientation, fixtures):
         return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
+
+    cost_fn.params = params         # the search's bound reads the durations and weights
 
     ctl = Controller(ev, sig, cost_fn, budget_nodes=budget, turning=can_turn,
                      escalate_nodes=int(params["planner"]["escalate_nodes"]))
@@ -51,7 +55,7 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
     budget = int(budget if budget is not None else params["planner"]["budget_nodes"])
     ctl, rel, modeler = _controller(asm, params, rule_dirs, disabled, budget, open_modeler, clock, approach_cone_deg,
                                     can_turn)
-    with stage_of(clock)("plan"):
+    with stage_of(clock)("plan"), _remembered(rel, modeler):
         if any(g.kind == "interlocked" for g in rel.groups):
             raise PlanningError("no plan: " + "; ".join(g.describe() for g in rel.groups), asm.source)
         # when the relations proved that no part-by-part sequence exists, go to the split
@@ -78,6 +82,16 @@ def plan_assembly(asm: Assembly, params: dict | None = None, rule_dirs=(), disab
             raise PlanningError(f"no plan: {reason}; give --split A,B,... or plan --interactive", asm.source)
         return _plan_two_halves(asm, halves, params, rule_dirs, disabled, budget, rel, reason, open_modeler,
                                 approach_cone_deg=approach_cone_deg, can_turn=can_turn)
+
+
+@contextmanager
+def _remembered(rel, modeler):
+    """On the way out, however planning ended, the relations cache takes the modeler's
+    new answers (a re-plan after a rule edit then asks it nothing again)."""
+    try:
+        yield
+    finally:
+        cache.remember(rel, modeler)
 
 
 def _reason(outcome) -> str:

@@ -76,6 +76,7 @@ class Relations:
     unidirectional: bool                            # every part goes in along one direction
     exact_tests: int = 0
     oracle: BlockingOracle | None = field(default=None, repr=False)
+    digest: str | None = field(default=None, repr=False, compare=False)   # its relations-cache entry
 
     @property
     def feasible(self) -> bool:
@@ -189,7 +190,8 @@ def analyze(asm: Assembly, modeler: Modeler, oracle_type=BlockingOracle) -> Rela
     if rel is None:
         rel = _analyze(asm, modeler, oracle_type)
         if digest:
-            cache.put(digest, rel)
+            cache.put(digest, rel, modeler)
+    rel.digest = digest
     if oracle_type is BlockingOracle:
         try:
             _ANALYZED[modeler] = (asm, rel)

@@ -1,7 +1,8 @@
 """A content-addressed cache of the relations stage.
 
 The relations (contacts, blocking along every candidate direction, the disassembly, the
-precedence and its kernel, and every blocking answer the oracle worked out) depend only
+precedence and its kernel, every blocking answer the oracle worked out, and the answers
+the modeler gave the planner afterwards: free distances, fits, ray tests) depend only
 on the geometry and what reads it: each part's design-frame mesh, material and category,
 the tolerances and knowledge files the modeler reads, and the code that computes them.
 A digest of all of these names a file in the user's cache folder; a re-plan after a rule
@@ -32,7 +33,7 @@ from ..errors import ArchimedesError
 from ..fileio import atomic_write
 from ..modeler.protocol import Contact
 
-SCHEMA = "archimedes.relations-cache/1"
+SCHEMA = "archimedes.relations-cache/2"
 LIMIT_BYTES = 256 * 2**20
 ENABLED = ContextVar("relations_cache", default=True)       # --no-cache sets it off
 
@@ -95,9 +96,11 @@ def _tuple(v):
     return None if v is None else tuple(float(x) for x in v)
 
 
-def dump(rel) -> dict:
+def dump(rel, modeler=None) -> dict:
     oracle = rel.oracle
+    answers = getattr(modeler, "answers", None)
     return {
+        "answers": answers() if answers else None,
         "schema": SCHEMA, "assembly": rel.assembly,
         "contacts": {"nodes": list(rel.contacts.nodes),
                      "edges": [[a, b, [c.to_data() for c in d["contacts"]]] for a, b, d in rel.contacts.edges(data=True)]},
@@ -146,17 +149,40 @@ def get(digest: str, asm, modeler):
         if data.get("schema") != SCHEMA or data.get("assembly") != asm.name:
             return None
         rel = load(data, asm, modeler)
+        if data.get("answers") and hasattr(modeler, "learn"):
+            modeler.learn(data["answers"])
+        _known[digest] = _count(data.get("answers"))
         os.utime(path)                       # recently used
         return rel
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
 
 
-def put(digest: str, rel) -> None:
-    """Store the relations, then trim the folder to its limit (oldest use first). A
-    folder that cannot be written is no error: the next run computes them again."""
+def _count(answers) -> int:
+    return sum(len(v) for v in answers.values()) if answers else 0
+
+
+_known: dict[str, int] = {}        # digest -> how many modeler answers its entry holds
+
+
+def remember(rel, modeler) -> None:
+    """Store again the relations of ``rel`` with every answer ``modeler`` has worked out
+    since (the planner's free distances, fits and ray tests), when it has more than the
+    entry holds: the next re-plan asks the modeler nothing it was asked before."""
+    if not rel.digest or not hasattr(modeler, "answers") or not enabled():
+        return
+    if _count(modeler.answers()) > _known.get(rel.digest, 0):
+        put(rel.digest, rel, modeler)
+
+
+def put(digest: str, rel, modeler=None) -> None:
+    """Store the relations (and the modeler's answers), then trim the folder to its
+    limit (oldest use first). A folder that cannot be written is no error: the next run
+    computes them again."""
     try:
-        atomic_write(folder() / f"{digest}.json", json.dumps(dump(rel), separators=(",", ":")))
+        data = dump(rel, modeler)
+        atomic_write(folder() / f"{digest}.json", json.dumps(data, separators=(",", ":")))
+        _known[digest] = _count(data["answers"])
         entries = sorted(folder().glob("*.json"), key=lambda p: p.stat().st_mtime)
         total = sum(p.stat().st_size for p in entries)
         for p in entries:
