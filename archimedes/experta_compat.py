@@ -17,7 +17,12 @@ experta's Rete matcher is correct but does two things in O(memory) that need not
   own match on each of those, so the matches (and negated bindings) are exactly
   experta's.
 
-Both are patched into experta's classes here, once, before any engine is built.
+and, on every node a fact passes, it copies the token through ``Token.__new__``, which
+checks the type of every fact it holds, and asks the logging module whether the matcher
+is being debugged. :func:`_lean_tokens` copies a token it built itself as the tuple it
+is, and skips the debug line (experta's ``watchers.MATCHER`` then logs no activations).
+
+They are patched into experta's classes here, once, before any engine is built.
 
 Import experta names from here (``from archimedes.experta_compat import Rule``) or
 import this module before ``import experta``; rule files loaded by archimedes get it
@@ -51,8 +56,9 @@ from experta import (  # noqa: E402,F401
     Rule,
 )
 
+from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
 from experta.matchers.rete.check import TypeCheck  # noqa: E402
-from experta.matchers.rete.nodes import BusNode, NotNode, OrdinaryMatchNode  # noqa: E402
+from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
 from experta.matchers.rete.token import Token  # noqa: E402
 
 
@@ -60,7 +66,9 @@ _PATCHES: dict[type, dict] = {}
 _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
              for cls, names in ((BusNode, ("add", "remove")),
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
-                                (NotNode, ("_reset", "_activate_left", "_activate_right")))}
+                                (NotNode, ("_reset", "_activate_left", "_activate_right")),
+                                (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
+                                (FeatureTesterNode, ("_activate",)))}
 
 
 def _route_by_type() -> None:
@@ -174,7 +182,7 @@ def _hashed_joins() -> None:
             for k, v in other_context.items():
                 if not isinstance(k, tuple):
                     newcontext[k] = v
-            newtoken = Token(token.tag, token.data | other_data, newcontext)
+            newtoken = _token(token.tag, token.data | other_data, newcontext)
             for child in self.children:
                 child.callback(newtoken)
 
@@ -224,6 +232,45 @@ def _hashed_negations() -> None:
                          "_activate_right": activate_right}
 
 
+def _token(tag, data: set, context: dict) -> Token:
+    """A token of facts the network already holds: ``Token(tag, data, context)``
+    without its checks of each fact's type."""
+    return tuple.__new__(Token, (tag, data, context))
+
+
+def _lean_tokens() -> None:
+    """Nodes copy the tokens they pass on as tuples; a feature test reads its one fact
+    directly. The tests and the context they update are experta's own."""
+    def copied(token):
+        return _token(token.tag, set(token.data), dict(token.context))
+
+    def feature_activate(self, token):
+        if len(token.data) != 1:
+            raise ValueError("a feature test takes a token of one fact")
+        match = self.matcher(next(iter(token.data)))
+        if not match:
+            return False
+        if isinstance(match, collections.abc.Mapping):
+            context = token.context
+            for key, value in match.items():
+                if isinstance(key, tuple):  # negated condition
+                    if key[1] in context and context[key[1]] == value:
+                        return False
+                else:
+                    if context.get(key, value) != value:
+                        return False
+                    if (False, key) in context and context[(False, key)] == value:
+                        return False
+            context.update(match)
+        for child in self.children:
+            child.callback(token)
+
+    _PATCHES[OneInputNode] = {"activate": lambda self, token: self._activate(copied(token))}
+    _PATCHES[TwoInputNode] = {"activate_left": lambda self, token: self._activate_left(copied(token)),
+                              "activate_right": lambda self, token: self._activate_right(copied(token))}
+    _PATCHES[FeatureTesterNode] = {"_activate": feature_activate}
+
+
 def use_fast_matcher(on: bool = True) -> None:
     """Patch experta's Rete nodes (the default), or restore experta's own methods (the
     tests compare the two). Engines built afterwards use the choice."""
@@ -235,6 +282,7 @@ def use_fast_matcher(on: bool = True) -> None:
 _route_by_type()
 _hashed_joins()
 _hashed_negations()
+_lean_tokens()
 use_fast_matcher()
 
 __all__ = [
