@@ -31,7 +31,8 @@ def test_a_big_stack_stands_in_towers_the_robot_reaches():
 
 
 def test_a_small_bench_reports_stages_memory_and_targets(tmp_path):
-    report = run_bench(sizes=(3, 5), families=("stack",), limit=120, out=tmp_path / "b.json", echo=lambda _: None)
+    report = run_bench(sizes=(3, 5), families=("stack",), limit=120, out=tmp_path / "b.json", echo=lambda _: None,
+                       naive_models=False)
     cases = {(c["family"], c["mode"], c["size"]): c for c in report["cases"]}
     wheel = cases[("pattern_wheel", "pipeline", 13)]
     assert wheel["outcome"] == "planned" and wheel["parts"] == 13
@@ -52,6 +53,30 @@ def test_a_small_bench_reports_stages_memory_and_targets(tmp_path):
         "real-mesh pair (automate_00255, 27648 triangles), load to plan (s)",
         "real-mesh pair (automate_00255, 27648 triangles), load to mobility (analyze --mobility) (s)"]
     assert (tmp_path / "b.json").read_text().startswith("{")
+    assert all(set(t) >= {"name", "goal", "measured", "met", "naive_ratio"} for t in report["targets"])
+    assert not any(c["mode"] == "naive" and c["family"] != "stack" for c in report["cases"])
+
+
+def test_the_naive_ratio_is_read_beside_each_target():
+    from archimedes.bench.run import _targets, format_targets
+
+    def case(family, mode, relations, plan, outcome="planned", size=13, model=None):
+        return {"family": family, "mode": mode, "size": size, "model": model, "parts": size, "outcome": outcome,
+                "pipeline_s": relations + plan + 0.2,
+                "stages": {s: {"seconds": v} for s, v in (("load", 0.1), ("relations", relations), ("plan", plan),
+                                                          ("compile", 0.1)) if mode != "naive" or s != "compile"}}
+
+    results = [case("pattern_wheel", "pipeline", 1.0, 2.0), case("pattern_wheel", "naive", 12.0, 90.0, "no plan"),
+               case("stack", "pipeline", 1.0, 1.0, size=200), case("stack", "naive", 10.0, 30.0, size=200)]
+    rows = {t["name"]: t for t in _targets(results)}
+    wheel = rows["pattern wheel pipeline, model to every target (s)"]
+    assert (wheel["naive_ratio"], wheel["naive_over"]) == (12.0, "relations")        # the baseline found no plan
+    stack = rows["stack of 200 parts, pipeline (s)"]
+    assert (stack["naive_ratio"], stack["naive_over"]) == (20.0, "relations and planning")
+    assert rows["speed-up over the naive baseline at 200 parts (x)"]["measured"] == 20.0
+    assert rows["stack of 1000 parts, pipeline (s)"]["naive_ratio"] is None
+    text = "\n".join(format_targets({"targets": list(rows.values()), "exponents": {}}))
+    assert "naive 20x as long (relations and planning)" in text
 
 
 def test_a_case_over_its_limit_keeps_the_stages_it_finished():

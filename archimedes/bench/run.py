@@ -20,8 +20,8 @@ import numpy as np
 from ..fileio import atomic_write
 
 STAGES = ("load", "relations", "plan", "compile", "simulate", "mobility")
-TARGETS = {"wheel_pipeline_s": 0.3, "wheel_cached_s": 0.2, "parts_200_s": 5.0, "parts_1000_s": 60.0, "exponent": 1.3, "speedup_200": 10.0,
-           "real_pair_plan_s": 1.0, "real_pair_mobility_s": 2.0, "multi_1000_plan_s": 60.0}
+TARGETS = {"wheel_pipeline_s": 0.3, "wheel_cached_s": 0.2, "parts_200_s": 3.0, "parts_1000_s": 30.0, "exponent": 1.2,
+           "speedup_200": 10.0, "real_pair_plan_s": 1.0, "real_pair_mobility_s": 2.0, "multi_1000_plan_s": 60.0}
 # real CAD exports from parts_library/ (AutoMate plug/socket pairs, 1.5k to 27k triangles)
 REAL_MESH = ("automate_00014", "automate_00437", "automate_00077", "automate_00255")
 
@@ -71,9 +71,11 @@ def growth_exponent(points: list[tuple[int, float]]) -> float | None:
 
 def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: bool = True,
               simulate: bool = False, limit: float = 120.0, out=None, echo=print, real_mesh: bool = True,
-              progress=None) -> dict:
+              progress=None, naive_models: bool = True) -> dict:
     """Every case in its own process, a row each as it ends (``echo``); ``progress`` is
-    told of each case as it starts, so that a long one is never silence."""
+    told of each case as it starts, so that a long one is never silence. With ``naive``,
+    the baseline runs on every family size, and with ``naive_models`` also on the wheel
+    and the largest real pair (the wheel's takes about 100 s)."""
     import tempfile
 
     cache_dir = tempfile.mkdtemp(prefix="archimedes-bench-cache-")
@@ -82,9 +84,13 @@ def run_bench(sizes=(13, 50, 200, 1000), families=("stack", "multi"), naive: boo
     cases = [{"family": "pattern_wheel", "size": 13, "mode": "pipeline", "simulate": simulate},
              {"family": "pattern_wheel", "size": 13, "mode": "cached", "cache_dir": cache_dir, "warm_up": True},
              {"family": "pattern_wheel", "size": 13, "mode": "cached", "cache_dir": cache_dir}]
+    if naive and naive_models:        # the baseline beside the wheel's targets
+        cases.append({"family": "pattern_wheel", "size": 13, "mode": "naive"})
     if real_mesh:
         cases += [{"family": "real_mesh", "size": 2, "mode": "pipeline", "model": m} for m in REAL_MESH]
         cases += [{"family": "real_mesh", "size": 2, "mode": "mobility", "model": m} for m in REAL_MESH]
+        if naive and naive_models:    # and beside the largest pair's
+            cases.append({"family": "real_mesh", "size": 2, "mode": "naive", "model": REAL_MESH[-1]})
     for family in families:
         for mode in ("pipeline", "naive") if naive else ("pipeline",):
             cases += [{"family": family, "size": n, "mode": mode} for n in sizes]
@@ -131,24 +137,52 @@ def _find(results, family, mode, near):
     return rs[0] if rs else None
 
 
+def _reasoning_s(r) -> float | None:
+    """Relations and planning (s): the stages the naive baseline does its own way."""
+    return sum(r["stages"][s]["seconds"] for s in ("relations", "plan")) \
+        if r and all(s in r["stages"] for s in ("relations", "plan")) else None
+
+
+def _naive_ratio(results, r) -> tuple[float | None, str | None]:
+    """How many times longer the naive baseline took than case ``r`` on the same model,
+    and over what: relations and planning when the baseline planned it too, else the
+    relations alone (its planner designs no fixtures, so it fails where ours plans).
+    ``(None, None)``: the baseline was not run on that model, or did not finish."""
+    if r is None:
+        return None, None
+    slow = next((x for x in results if x["mode"] == "naive" and x["family"] == r["family"]
+                 and x["size"] == r["size"] and x.get("model") == r.get("model")), None)
+    if slow is None:
+        return None, None
+    if str(slow.get("outcome", "")).startswith("planned"):
+        a, b, over = _reasoning_s(r), _reasoning_s(slow), "relations and planning"
+    else:
+        (a, b), over = [x["stages"].get("relations", {}).get("seconds") for x in (r, slow)], "relations"
+    return (round(b / a, 1), over) if a and b else (None, None)
+
+
 def _targets(results) -> list[dict]:
-    """Each target with what was measured and whether it is met (None: not measured)."""
+    """Each target with what was measured, whether it is met (None: not measured), and
+    the naive baseline's time over ours on the same model (``naive_ratio``)."""
     rows = []
 
-    def row(name, goal, measured, met):
-        rows.append({"name": name, "target": name, "goal": goal, "measured": measured, "met": met})
+    def row(name, goal, measured, met, case=None):
+        ratio, over = _naive_ratio(results, case)
+        rows.append({"name": name, "target": name, "goal": goal, "measured": measured, "met": met,
+                     "naive_ratio": ratio, "naive_over": over})
 
-    def add(name, goal, value, better="lower"):
-        row(name, goal, value, None if value is None else (value <= goal if better == "lower" else value >= goal))
+    def add(name, goal, value, better="lower", case=None):
+        row(name, goal, value, None if value is None else (value <= goal if better == "lower" else value >= goal),
+            case)
 
     wheel = _find(results, "pattern_wheel", "pipeline", 13)
     add("pattern wheel pipeline, model to every target (s)", TARGETS["wheel_pipeline_s"],
-        wheel["pipeline_s"] if wheel and "compile" in wheel["stages"] else None)
+        wheel["pipeline_s"] if wheel and "compile" in wheel["stages"] else None, case=wheel)
     limit = max((r.get("limit_s") or 0) for r in results) or None
     for n, key in ((200, "parts_200_s"), (1000, "parts_1000_s")):
         r = _find(results, "stack", "pipeline", n)
         if r and "compile" in r["stages"]:
-            add(f"stack of {n} parts, pipeline (s)", TARGETS[key], r["pipeline_s"])
+            add(f"stack of {n} parts, pipeline (s)", TARGETS[key], r["pipeline_s"], case=r)
         elif r and r["outcome"].startswith("over") and limit and limit >= TARGETS[key]:
             row(f"stack of {n} parts, pipeline (s)", TARGETS[key], f"> {limit:g}", False)   # stopped past the goal
         else:
@@ -166,25 +200,21 @@ def _targets(results) -> list[dict]:
     exps = _exponents(results)
     worst = max((v for k, v in exps.items() if "/pipeline/" in k), default=None)
     add("growth of relations and planning (exponent)", TARGETS["exponent"], worst)
-    smart, slow = _find(results, "stack", "pipeline", 200), _find(results, "stack", "naive", 200)
-
-    def rp(r):
-        return sum(r["stages"][s]["seconds"] for s in ("relations", "plan")) \
-            if r and all(s in r["stages"] for s in ("relations", "plan")) else None
-
-    a, b = rp(smart), rp(slow)
+    smart = _find(results, "stack", "pipeline", 200)
     add("speed-up over the naive baseline at 200 parts (x)", TARGETS["speedup_200"],
-        round(b / a, 1) if a and b else None, better="higher")
+        _naive_ratio(results, smart)[0], better="higher", case=smart)
     warm = [r for r in results if r["mode"] == "cached" and not r.get("warm_up")]
     add("pattern wheel re-planned, relations cached (s)", TARGETS["wheel_cached_s"],
-        warm[0]["pipeline_s"] if warm and "compile" in warm[0]["stages"] else None)
+        warm[0]["pipeline_s"] if warm and "compile" in warm[0]["stages"] else None,
+        case=dict(warm[0], family="pattern_wheel") if warm else None)
     for last, what, key in (("plan", "plan", "real_pair_plan_s"), ("mobility", "mobility (analyze --mobility)",
                                                                    "real_pair_mobility_s")):
         real = [r for r in results if r["family"] == "real_mesh" and last in r["stages"]]
         largest = max(real, key=lambda r: r.get("triangles") or 0, default=None)
         add(f"real-mesh pair ({largest['model']}, {largest['triangles']} triangles), load to {what} (s)"
             if largest else f"real-mesh pair, load to {what} (s)", TARGETS[key],
-            round(sum(largest["stages"][s]["seconds"] for s in ("load", "relations", last)), 4) if largest else None)
+            round(sum(largest["stages"][s]["seconds"] for s in ("load", "relations", last)), 4) if largest else None,
+            case=largest if last == "plan" else None)
     return rows
 
 
@@ -208,8 +238,11 @@ def format_targets(report: dict) -> list[str]:
     lines = ["targets:"]
     for t in report["targets"]:
         state = {True: "met", False: "MISSED", None: "not measured"}[t["met"]]
+        ratio = t.get("naive_ratio")
+        beside = f"  naive {ratio:g}x as long ({t['naive_over']})" if ratio is not None and "naive" not in t["name"] \
+            else ""
         lines.append(f"  {t['target']:<52} goal {t['goal']:>6g}  measured "
-                     f"{'-' if t['measured'] is None else t['measured']:>8}  {state}")
+                     f"{'-' if t['measured'] is None else t['measured']:>8}  {state:<12}{beside}")
     if report["exponents"]:
         lines.append("growth exponents (time ~ parts^k): " + ", ".join(
             f"{k} {v:g}" for k, v in sorted(report["exponents"].items())))
