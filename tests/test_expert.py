@@ -153,6 +153,23 @@ def test_evaluation_is_deterministic(wheel):
     assert a == b
 
 
+def test_an_engine_used_again_judges_as_a_new_one(wheel):
+    """The evaluator resets and reuses its engines (issue 21): a second evaluation, on
+    the engine the first left, and step checks after it say exactly what fresh ones say."""
+    ev = evaluator(wheel, disabled=NO_TABLE)
+    first = ev.evaluate(WELD_LAST)
+    assert len(ev._spare) == 1
+    again = ev.evaluate(WELD_LAST)
+    fresh = evaluator(wheel, disabled=NO_TABLE).evaluate(WELD_LAST)
+    assert first.explain(facts=True) == again.explain(facts=True) == fresh.explain(facts=True)
+    assert first.facts_declared == again.facts_declared
+    checked = ev.check_step(GOOD[:6], GOOD[6])          # a prefix engine taken from the spares
+    assert not ev._spare
+    assert checked == evaluator(wheel, disabled=NO_TABLE).check_step(GOOD[:6], GOOD[6])
+    ev.retire()
+    assert len(ev._spare) == 1 and not ev._engines
+
+
 def test_explanations_name_the_rule_and_its_facts(wheel):
     text = "\n".join(evaluator(wheel).evaluate(GOOD).explain())
     assert "support_surface_below_base: A part cannot be placed through the support surface" in text

@@ -96,6 +96,7 @@ class Evaluator:
                  rule_dirs=(), disabled=(), fixtures=(), approach_cone_deg: float = 0.0):
         self.asm, self.rel, self.modeler = assembly, relations, modeler
         self._engines: dict[tuple, _PrefixEngine] = {}
+        self._spare: list = []          # built engines no search holds: reset and used again
         self.params = params or load_params()
         self.rule_dirs, self.disabled = tuple(rule_dirs), tuple(disabled)
         self.state = StateFacts(assembly, relations, modeler, self.params, fixtures, approach_cone_deg)
@@ -121,8 +122,7 @@ class Evaluator:
             self._check(sequence, o)
         orientation = turns.pop(0, orientation)      # a turn before the first step: placed that way
         up = np.array(ORIENTATIONS[orientation])
-        engine = build_engine(self.params, self.rule_dirs, self.disabled)
-        engine.reset()
+        engine = self._engine()
         static = list(self.state.static(orientation))
         for f in static:
             engine.declare(f)
@@ -165,6 +165,7 @@ class Evaluator:
         for s in steps:
             s.operator = next((o for o in ops if o["first_step"] <= s.step <= o["last_step"]), s.operator)
         declared = max(engine.facts.keys(), default=-1) + 1 if hasattr(engine.facts, "keys") else 0
+        self._spare.append(engine)
         return Evaluation(list(sequence), orientation, steps, ops, declared)
 
     def check_step(self, prefix: list[str], item: str, orientation: str = "+z") -> StepResult:
@@ -204,9 +205,24 @@ class Evaluator:
         orientation the search has turned to, each keeping its last prefix)."""
         key = (orientation, tuple(f.name for f in self.fixtures))
         if key not in self._engines:
-            self._engines[key] = _PrefixEngine(key, build_engine(self.params, self.rule_dirs, self.disabled),
-                                               self.state.static(orientation))
+            self._engines[key] = _PrefixEngine(key, self._engine(), self.state.static(orientation))
         return self._engines[key]
+
+    def _engine(self):
+        """An engine with the rules and nothing declared: a spare one reset (experta's
+        ``reset`` empties its facts, agenda and every node's memory, as CLIPS's does), or
+        a new one (building the Rete network takes some 30 ms)."""
+        engine = self._spare.pop() if self._spare else build_engine(self.params, self.rule_dirs, self.disabled)
+        engine.firings = []
+        engine.reset()
+        return engine
+
+    def retire(self) -> None:
+        """Every step-judging engine goes back to the spares: a new search (another
+        orientation or set of fixtures) starts from its static facts again."""
+        for prefixed in self._engines.values():
+            self._spare.append(prefixed.engine)
+        self._engines.clear()
 
     def _check(self, sequence, orientation):
         if orientation not in ORIENTATIONS:
@@ -243,8 +259,7 @@ class _PrefixEngine:
     """An engine holding the static facts and a prefix's facts, one layer an item."""
 
     def __init__(self, key, engine, static_facts):
-        self.key, self.engine = key, engine
-        engine.reset()
+        self.key, self.engine = key, engine          # a reset engine (Evaluator._engine)
         for f in static_facts:
             engine.declare(f)
         engine.run()

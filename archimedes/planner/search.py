@@ -135,6 +135,7 @@ class Controller:
 
     # --- search -----------------------------------------------------------------------
     def search(self, orientation: str, fixtures=(), optimise: bool = True) -> SearchOutcome:
+        self.ev.retire()                # the engines of the searches before are used again
         ev = self.ev.with_fixtures(fixtures)
         order = self.order_for(orientation)
         rank = self._priority(orientation)
