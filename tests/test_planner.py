@@ -112,11 +112,11 @@ def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
 def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     """Branch and bound (issue 21): an exhaustive search finds the same cheapest plan
     whether or not prefixes that cannot beat it are cut, in fewer steps."""
-    from archimedes.planner import search
+    from archimedes.planner import planning
 
     budget = 100_000                                  # both searches run to the end
     bounded = plan_assembly(load_assembly(name), budget=budget).search
-    monkeypatch.setattr(search.Controller, "_least_step_cost", lambda self: None)
+    monkeypatch.setattr(planning, "least_cost", lambda *_: None)
     unbounded = plan_assembly(load_assembly(name), budget=budget).search
     assert bounded["exhaustive"] and unbounded["exhaustive"]
     assert bounded["best_cost"] == unbounded["best_cost"]

@@ -63,6 +63,49 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
             "tools": tools, "weights": dict(w)}
 
 
+def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict) -> float | None:
+    """A lower bound on the cost of every plan that goes on from the operators ``ops``
+    with the items ``remaining`` (the search's branch and bound), or ``None`` when no
+    bound holds (a negative duration or weight: then a cost may fall as steps are added).
+
+    A plan's cost never falls as steps are added. Of the items to come, a weld adds the
+    weld of each of its seam's spots (the bundled operator rule welds them all); of k
+    identical parts, the first adds at least the shortest
+    single operator and each other one a multi-operator's increment (all k increments
+    when the last operator so far is one of theirs); and every tool that some item
+    still to come needs whichever way the work stands (the welder for a weld; a part
+    whose tool is the same in all six orientations) and that is not the one in hand
+    costs a change.
+    """
+    d, w = params["durations"], params["planner"]
+    if min(list(d.values()) + [v for k, v in w.items() if k.startswith("weight_")]) < 0:
+        return None
+    grouped = estimate_ops(asm, ops)
+    now = plan_cost(asm, grouped, orientation, fixtures, params)
+    single = min(d["place"], d["insert"], d["onsert"])
+    increment = min(d["multi-insert"], d["multi-onsert"])
+    last = next((op for op in reversed(grouped) if op["kind"] != "reorient"), None)
+    in_hand = last.get("signature") if last and last["kind"].endswith(("insert", "onsert")) else None
+    alike: dict[str, int] = {}
+    needed, least = set(), now["total"]
+    spots = {w.name: max(1, len(w.points)) for w in asm.welds}
+    for item in remaining:
+        if item.startswith("weld:"):
+            least += d["weld"] * spots.get(item[5:], 1)
+            needed.add("welder")
+            continue
+        alike[asm.parts[item].signature] = alike.get(asm.parts[item].signature, 0) + 1
+        tools = {tool_for(asm, item, params, up) for up in UPS.values()}
+        if len(tools) == 1:
+            needed |= tools
+    for signature, k in alike.items():
+        least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
+    tool = now["tools"][-1] if now["tools"] else None
+    changes = len(needed - {tool}) if tool is not None else max(0, len(needed) - 1)
+    # (to the thousandth that totals are rounded to)
+    return least + changes * (d["tool_change"] + w["weight_tool_change"])
+
+
 def estimate_ops(asm, steps: list[dict]) -> list[dict]:
     """Single-step operators grouped as the ``operators_group_multi`` rule groups them
     (consecutive identical insertions or onsertions along one direction); the search

@@ -13,7 +13,7 @@ from ..modeler import ManifoldModeler
 from ..relations import analyze, cache, direction_name
 from ..timing import StageClock, stage_of
 from .build import build_plan, fit_of, orientation_data
-from .cost import estimate_ops, operator_seconds, plan_cost, step_operator
+from .cost import estimate_ops, least_cost, operator_seconds, plan_cost, step_operator
 from .plan import Plan
 from .search import Controller, PlanningError
 
@@ -29,7 +29,10 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
     def cost_fn(step_ops, orientation, fixtures):
         return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
 
-    cost_fn.params = params         # the search's bound reads the durations and weights
+    def least(step_ops, remaining, orientation, fixtures):
+        return least_cost(asm, step_ops, remaining, orientation, fixtures, params)
+
+    cost_fn.least = least           # the search's bound
 
     ctl = Controller(ev, sig, cost_fn, budget_nodes=budget, turning=can_turn,
                      escalate_nodes=int(params["planner"]["escalate_nodes"]))

@@ -183,8 +183,9 @@ class Controller:
             return out_
 
         ops: list[dict] = []        # the operator of each accepted step of the prefix
-        floor = self._least_step_cost()
+        least = getattr(self.cost_fn, "least", None)     # a lower bound on a prefix's completions
         pruned = [0]                # prefixes cut because no completion could cost less
+        bounded: dict[tuple, float] = {}    # a state every way on from which was cut, at what bound
         judged_turns: dict[tuple, object] = {}     # (prefix, orientation) -> the rules' verdict
 
         def check_turn(prefix, to):
@@ -234,12 +235,19 @@ class Controller:
             key = (prefix[0] if prefix else None, placed, now)
             if key in failed:
                 return False
-            # branch and bound: a plan's cost never falls as steps are added, and each
-            # item still to come adds at least ``floor``; a prefix that cannot end below
-            # the best plan found is not extended (and not remembered as a dead end)
-            if out.sequence is not None and floor is not None and prefix:
-                least = self.cost_fn(list(ops), orientation, self._standing_on(fixtures, orientation, turns))
-                if least + floor * (len(self.items) - len(prefix)) >= out.best_cost - 1e-9:
+            # branch and bound (the cost model's ``least``): a prefix that cannot end below
+            # the best plan found is not extended (and not remembered as a dead end); nor
+            # is one that reaches, at no lower bound, a state whose every way on was cut
+            # (the same parts in, the same last operator and turns: the same costs to come)
+            bound, bounded_key = None, None
+            if out.sequence is not None and least is not None and prefix:
+                bound = least(list(ops), [x for x in self.items if x not in placed], orientation,
+                              self._standing_on(fixtures, orientation, turns))
+                last = ops[-1] if ops else {}
+                bounded_key = (key, last.get("kind"), tuple(last.get("parts", ())), last.get("direction"),
+                               last.get("orientation"), tuple(sorted({t[1] for t in turns})))
+                if bound is not None and (bound >= out.best_cost - 1e-9
+                                          or bound >= bounded.get(bounded_key, np.inf) - 1e-9):
                     pruned[0] += 1
                     return False
             cut_before = pruned[0]
@@ -286,6 +294,8 @@ class Controller:
                         ops.pop()
             if not found and pruned[0] == cut_before:
                 failed.add(key)
+            elif not found and bound is not None:
+                bounded[bounded_key] = min(bound, bounded.get(bounded_key, np.inf))
             return found
 
         try:
@@ -296,18 +306,6 @@ class Controller:
         if out.sequence is not None:
             out.evaluation = ev.evaluate(out.sequence, orientation, turns={k: o for k, o, _ in out.turns})
         return out
-
-    def _least_step_cost(self) -> float | None:
-        """The least that one more item can add to a plan's cost (the shortest operator,
-        or the increment of a multi-operator), or ``None`` when some duration or weight
-        is negative: then a plan's cost may fall as steps are added and no prefix is cut."""
-        params = getattr(self.cost_fn, "params", None)
-        if params is None:
-            return None
-        d, w = params["durations"], params["planner"]
-        if min(list(d.values()) + [v for k, v in w.items() if k.startswith("weight_")]) < 0:
-            return None
-        return float(min(d[k] for k in ("place", "insert", "onsert", "multi-insert", "multi-onsert", "weld")))
 
     def ladder(self, optimise: bool = True) -> SearchOutcome:
         """Upright; inverted, if the rules asked for it (a ``Reorder(kind="invert")``);
