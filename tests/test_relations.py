@@ -307,3 +307,18 @@ def test_a_broken_or_oversized_cache_is_only_a_miss(tmp_path, monkeypatch):
     other = load_assembly("pattern_wheel")
     analyze(other, ManifoldModeler(other))
     assert len(list((tmp_path / "relations").glob("*.json"))) == 0
+
+
+def test_pairs_standing_alike_share_their_verdicts(monkeypatch):
+    """The blocking oracle judges a pair of identical parts standing alike once (issue
+    21): the relations are the same as when every pair is judged on its own."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.relations import analysis, blocking
+
+    asm = assembly_from_spec(FAMILIES["stack"](40), "stack_40")
+    shared = analysis._analyze(asm, ManifoldModeler(asm), blocking.BlockingOracle)
+    monkeypatch.setattr(blocking.BlockingOracle, "_alike", lambda self, a, b, d: (a, b, d))
+    alone = analysis._analyze(asm, ManifoldModeler(asm), blocking.BlockingOracle)
+    assert shared.to_data() == alone.to_data() and shared.exact_tests == alone.exact_tests
+    assert 3 * len(shared.oracle._verdicts) < len(alone.oracle._verdicts)

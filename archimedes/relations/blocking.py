@@ -9,6 +9,11 @@ cut into B. Pairs are decided cheapest-first, each step exact:
    wholly ahead of A with an overlapping silhouette always does;
 3. the remaining interleaved pairs (a pin in a hole moved sideways) go to the modeler's
    exact translational test.
+
+Pairs of identical parts standing alike (the same part models, turned the same way, in
+the same relative pose: a pattern's pins in their holes, a tower's disks) differ by a
+translation only, so each step above gives them the same verdict; it is worked out for
+one of them.
 """
 
 from __future__ import annotations
@@ -36,6 +41,24 @@ class BlockingOracle:
         self.index = {n: i for i, n in enumerate(self.names)}
         self.exact_tests = 0
         self._cache: dict[tuple[int, int, tuple], bool] = {}
+        self._verdicts: dict[tuple, bool | str] = {}    # by _alike: False, True, or "exact"
+        self._shadowed: dict[tuple, bool] = {}
+        self._pairs: dict[tuple[str, str], tuple] = {}
+
+    def _alike(self, a: str, b: str, d: tuple) -> tuple:
+        """What a pair's verdicts along ``d`` depend on: the two part models, A's
+        orientation, B's pose relative to A (to 1e-9) and the direction."""
+        pair = self._pairs.get((a, b))
+        if pair is None:
+            (sig_a, turned, a_from_world), (sig_b, _, _) = self._pose(a), self._pose(b)
+            a_from_b = a_from_world @ self.assembly.parts[b].world_from_part
+            pair = self._pairs[(a, b)] = (sig_a, sig_b, turned, (np.round(a_from_b, 9) + 0.0).tobytes())
+        return pair + (d,)
+
+    @lru_cache(maxsize=None)
+    def _pose(self, name: str) -> tuple:
+        p = self.assembly.parts[name]
+        return p.signature, (np.round(p.world_from_part[:3, :3], 9) + 0.0).tobytes(), np.linalg.inv(p.world_from_part)
 
     # --- per-direction data -----------------------------------------------------------
     @lru_cache(maxsize=None)
@@ -85,6 +108,18 @@ class BlockingOracle:
         return self._cache[key]
 
     def _decide(self, a: str, b: str, d: tuple) -> bool:
+        key = self._alike(a, b, d)
+        if key not in self._verdicts:
+            self._verdicts[key] = self._judge(a, b, d)
+        verdict = self._verdicts[key]
+        if verdict != "exact":
+            return verdict
+        self.exact_tests += 1
+        return self.modeler.collides_along(a, b, d)
+
+    def _judge(self, a: str, b: str, d: tuple) -> bool | str:
+        """The broad phase's and the silhouettes' verdict, or ``"exact"``: the modeler's
+        exact test decides."""
         _, ext, box = self._frame(d)
         i, j = self.index[a], self.index[b]
         eps = tol.contact
@@ -98,8 +133,7 @@ class BlockingOracle:
             return False                      # never on a common line along d
         if ext[j, 0] >= ext[i, 1] - eps and self._overlap_width(a, b, d) > 2 * eps:
             return True                       # B wholly ahead, on a common line
-        self.exact_tests += 1
-        return self.modeler.collides_along(a, b, d)
+        return "exact"
 
     def _overlap_width(self, a, b, d) -> float:
         """A lower bound on the width of the common silhouette (so that a sliver of
@@ -111,8 +145,11 @@ class BlockingOracle:
     def shadows(self, a: str, b: str, d) -> bool:
         """Whether B's silhouette along d covers A's entirely."""
         d = _key(d)
-        rest = self.silhouette(a, d) - self.silhouette(b, d)
-        return rest.area() <= SILHOUETTE_AREA
+        key = self._alike(a, b, d)
+        if key not in self._shadowed:
+            rest = self.silhouette(a, d) - self.silhouette(b, d)
+            self._shadowed[key] = rest.area() <= SILHOUETTE_AREA
+        return self._shadowed[key]
 
     def extent(self, name: str, d) -> tuple[float, float]:
         _, ext, _ = self._frame(_key(d))
@@ -141,22 +178,33 @@ class BlockingOracle:
         stand in for the parts beyond them. Every edge returned is a true collision.
         """
         d = _key(d)
+        _, ext, _ = self._frame(d)
         found: list[str] = []
-        covering: list[float] = []             # far ends of blockers that shadow A
+        nearest_far = np.inf                   # the nearest far end of a blocker that shadows A
         for c in self.candidates(a, d):
-            lo_c, _ = self.extent(c, d)
-            if any(lo_c >= far - tol.contact for far in covering):
+            lo_c, hi_c = ext[self.index[c]]
+            if lo_c >= nearest_far - tol.contact:
                 continue
             if self.blocked(a, c, d):
                 found.append(c)
                 if (covers is None or covers(c)) and self.shadows(a, c, d):
-                    covering.append(self.extent(c, d)[1])
+                    nearest_far = min(nearest_far, float(hi_c))
         return found
 
 
 def _key(d) -> tuple:
     """A direction as the unit tuple every cache is keyed by."""
-    return _unit_key(tuple(float(x) for x in d))
+    if type(d) is tuple:
+        known = _KEYS.get(d)
+        if known is not None:
+            return known
+    key = _unit_key(tuple(float(x) for x in d))
+    if type(d) is tuple:
+        _KEYS[d] = key
+    return key
+
+
+_KEYS: dict[tuple, tuple] = {}          # a direction tuple as given -> its key
 
 
 @lru_cache(maxsize=4096)
