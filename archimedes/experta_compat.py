@@ -19,8 +19,9 @@ experta's Rete matcher is correct but does two things in O(memory) that need not
 
 and, on every node a fact passes, it copies the token through ``Token.__new__``, which
 checks the type of every fact it holds, and asks the logging module whether the matcher
-is being debugged. :func:`_lean_tokens` copies a token it built itself as the tuple it
-is, and skips the debug line (experta's ``watchers.MATCHER`` then logs no activations).
+is being debugged. :func:`_lean_tokens` makes a new token only where a feature test
+binds variables, as the tuple it is, and skips the debug line (experta's
+``watchers.MATCHER`` then logs no activations).
 
 They are patched into experta's classes here, once, before any engine is built.
 
@@ -239,11 +240,11 @@ def _token(tag, data: set, context: dict) -> Token:
 
 
 def _lean_tokens() -> None:
-    """Nodes copy the tokens they pass on as tuples; a feature test reads its one fact
-    directly. The tests and the context they update are experta's own."""
-    def copied(token):
-        return _token(token.tag, set(token.data), dict(token.context))
-
+    """No node changes a token it is given: a feature test whose match binds variables
+    passes on a new token with the larger context (experta copies the token on entry to
+    every node, then updates the copy). Every other node reads its token, and keeps
+    only frozen copies of it, so one token serves all the children of a node. The tests
+    and the context checks are experta's own."""
     def feature_activate(self, token):
         if len(token.data) != 1:
             raise ValueError("a feature test takes a token of one fact")
@@ -261,13 +262,13 @@ def _lean_tokens() -> None:
                         return False
                     if (False, key) in context and context[(False, key)] == value:
                         return False
-            context.update(match)
+            token = _token(token.tag, token.data, {**context, **match})
         for child in self.children:
             child.callback(token)
 
-    _PATCHES[OneInputNode] = {"activate": lambda self, token: self._activate(copied(token))}
-    _PATCHES[TwoInputNode] = {"activate_left": lambda self, token: self._activate_left(copied(token)),
-                              "activate_right": lambda self, token: self._activate_right(copied(token))}
+    _PATCHES[OneInputNode] = {"activate": lambda self, token: self._activate(token)}
+    _PATCHES[TwoInputNode] = {"activate_left": lambda self, token: self._activate_left(token),
+                              "activate_right": lambda self, token: self._activate_right(token)}
     _PATCHES[FeatureTesterNode] = {"_activate": feature_activate}
 
 
