@@ -77,6 +77,11 @@ def test_the_naive_ratio_is_read_beside_each_target():
     assert rows["stack of 1000 parts, pipeline (s)"]["naive_ratio"] is None
     text = "\n".join(format_targets({"targets": list(rows.values()), "exponents": {}}))
     assert "naive 20x as long (relations and planning)" in text
+    over = dict(case("stack", "naive", 0.0, 0.0, "over the 120 s limit", size=200), limit_s=120.0)
+    over["stages"] = {"load": {"seconds": 0.5}}
+    rows = {t["name"]: t for t in _targets(results[:3] + [over])}
+    speedup = rows["speed-up over the naive baseline at 200 parts (x)"]        # a lower bound
+    assert speedup["measured"] == 59.8 and speedup["met"] and "at least" in speedup["naive_over"]
 
 
 def test_a_case_over_its_limit_keeps_the_stages_it_finished():

@@ -154,6 +154,10 @@ def _naive_ratio(results, r) -> tuple[float | None, str | None]:
                  and x["size"] == r["size"] and x.get("model") == r.get("model")), None)
     if slow is None:
         return None, None
+    if str(slow.get("outcome", "")).startswith("over") and _reasoning_s(r):
+        # stopped at its limit: at least the limit less its load, over ours
+        spent = slow["limit_s"] - slow["stages"].get("load", {}).get("seconds", 0.0)
+        return round(spent / _reasoning_s(r), 1), "relations and planning, at least: the baseline ran over its limit"
     if str(slow.get("outcome", "")).startswith("planned"):
         a, b, over = _reasoning_s(r), _reasoning_s(slow), "relations and planning"
     else:
