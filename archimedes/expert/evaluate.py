@@ -140,7 +140,7 @@ class Evaluator:
                 table = self.state.table(placed, up)
                 now = turns[step]
             first = len(engine.firings)
-            since = max(engine.facts.keys(), default=-1) + 1
+            since = _next_id(engine)
             facts, table = self.state.step(step, item, placed, welded, up, now, table)
             engine.declare(*facts)
             engine.run()
@@ -267,10 +267,15 @@ class _PrefixEngine:
         self.marks = [self._top()]       # marks[i]: the first fact id past layer i
 
     def _top(self) -> int:
-        return max(self.engine.facts.keys(), default=-1) + 1
+        return _next_id(self.engine)
 
     def _retract_from(self, mark: int) -> None:
-        for fid in [k for k in self.engine.facts.keys() if k >= mark]:
+        newest = []
+        for fid in reversed(self.engine.facts):          # ids ascend: newest first
+            if fid < mark:
+                break
+            newest.append(fid)
+        for fid in reversed(newest):
             self.engine.retract(fid)
 
     def set_prefix(self, prefix: list[str]):
@@ -293,6 +298,12 @@ class _PrefixEngine:
             self.marks.append(self._top())
         engine.firings = []
         return engine
+
+
+def _next_id(engine) -> int:
+    """The id the engine's next fact will take: every fact declared from now on has
+    an id at least this (experta never reuses one)."""
+    return engine.facts.last_index
 
 
 def _plain(fact) -> dict:

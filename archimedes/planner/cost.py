@@ -63,7 +63,8 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
             "tools": tools, "weights": dict(w)}
 
 
-def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict) -> float | None:
+def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict,
+               memo: dict | None = None) -> float | None:
     """A lower bound on the cost of every plan that goes on from the operators ``ops``
     with the items ``remaining`` (the search's branch and bound), or ``None`` when no
     bound holds (a negative duration or weight: then a cost may fall as steps are added).
@@ -75,9 +76,11 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     when the last operator so far is one of theirs); and every tool that some item
     still to come needs whichever way the work stands (the welder for a weld; a part
     whose tool is the same in all six orientations) and that is not the one in hand
-    costs a change.
+    costs a change. ``memo`` keeps each part's tool in all orientations (None: they
+    differ) from one call to the next.
     """
     d, w = params["durations"], params["planner"]
+    memo = {} if memo is None else memo
     if min(list(d.values()) + [v for k, v in w.items() if k.startswith("weight_")]) < 0:
         return None
     grouped = estimate_ops(asm, ops)
@@ -95,9 +98,11 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
             needed.add("welder")
             continue
         alike[asm.parts[item].signature] = alike.get(asm.parts[item].signature, 0) + 1
-        tools = {tool_for(asm, item, params, up) for up in UPS.values()}
-        if len(tools) == 1:
-            needed |= tools
+        if item not in memo:
+            tools = {tool_for(asm, item, params, up) for up in UPS.values()}
+            memo[item] = tools.pop() if len(tools) == 1 else None
+        if memo[item] is not None:
+            needed.add(memo[item])
     for signature, k in alike.items():
         least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
     tool = now["tools"][-1] if now["tools"] else None

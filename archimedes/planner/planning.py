@@ -29,8 +29,10 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
     def cost_fn(step_ops, orientation, fixtures):
         return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
 
+    tools: dict = {}
+
     def least(step_ops, remaining, orientation, fixtures):
-        return least_cost(asm, step_ops, remaining, orientation, fixtures, params)
+        return least_cost(asm, step_ops, remaining, orientation, fixtures, params, tools)
 
     cost_fn.least = least           # the search's bound
 

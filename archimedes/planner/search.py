@@ -169,14 +169,17 @@ class Controller:
                 return True
             return self.budget_seconds is not None and time.monotonic() - start > self.budget_seconds
 
+        before = {x: frozenset(order.predecessors(x)) for x in self.items}
+        alike = {x: (self.signature.get(x, x), before[x], frozenset(order.successors(x))) for x in self.items}
+
         def candidates(prefix, placed):
-            ready = [x for x in self.items if x not in placed and all(p in placed for p in order.predecessors(x))]
+            ready = [x for x in self.items if x not in placed and before[x] <= placed]
             ready.sort(key=lambda x: (rank[x] + hint.get(x, 0.0), x))
             # identical parts with the same place in the order are interchangeable:
             # trying one of them stands for trying all
             seen, out_ = set(), []
             for x in ready:
-                key = (self.signature.get(x, x), frozenset(order.predecessors(x)), frozenset(order.successors(x)))
+                key = alike[x]
                 if x in self.signature and key in seen:
                     continue
                 seen.add(key)
