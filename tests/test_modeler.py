@@ -78,6 +78,29 @@ def test_free_distance_between_boxes_is_the_analytic_value(gap, dy, dz, angle):
         assert got == math.inf
 
 
+@settings(max_examples=40, deadline=None)
+@given(gap=st.floats(0.0, 3.0), dy=st.floats(-2.5, 2.5), angle=st.floats(-60.0, 60.0), limit=st.floats(0.0, 4.0))
+def test_free_within_is_the_free_distance_against_a_limit(gap, dy, angle, limit):
+    """``free_within`` (issue 21: the supports' question, often by one boolean) says
+    exactly what comparing the free distance with the limit says."""
+    va, fa = solid({"box": [2, 2, 2]})
+    vb, fb = solid({"box": [1, 2, 2]})
+    vb = vb + np.array([1.0 + gap + 0.5, dy, 0.0])
+    d = np.array([math.cos(math.radians(angle)), math.sin(math.radians(angle)), 0.0])
+    assert g.free_within(va, fa, vb, fb, d, limit) == (g.free_distance(va, fa, vb, fb, d) <= limit)
+
+
+def test_free_within_on_the_pattern_wheel_matches_its_free_distances():
+    asm = load_assembly("pattern_wheel")
+    m = ManifoldModeler(asm)
+    pairs = [("pin_1", "base_disk"), ("top_disk", "pin_1"), ("cog_1", "top_disk"), ("wheel", "arbor"),
+             ("washer", "wheel"), ("arbor", "base_disk")]
+    for a, b in pairs:
+        for d in [(0, 0, -1), (0, 0, 1), (1, 0, 0)]:
+            for limit in (0.05, 1.0, 10.0):
+                assert m.free_within(a, b, d, limit) == (m.free_distance(a, b, d) <= limit), (a, b, d, limit)
+
+
 def test_crossed_bars_meet_edge_on_edge():
     # no vertex of either bar ever touches a face of the other: only edge-edge contact
     va, fa = solid({"box": [20, 2, 2]})                                   # along x

@@ -84,12 +84,19 @@ def run_case(case: dict) -> None:
 def _import_all(case: dict) -> None:
     """Import, before any clock starts, what the stages import on first use (the
     benchmark times the work, not the imports)."""
+    import importlib
+
+    import jsonschema  # noqa: F401  (plans are checked against their schema)
     import trimesh  # noqa: F401  (fixture STL files)
 
-    from ..compiler import compile  # noqa: F401
     from ..expert.engine import load_rule_sets
-    from ..pipeline import plan_and_compile  # noqa: F401
 
+    # every module of the stages that the pipeline imports on first use
+    for name in ("compiler.compile", "compiler.pert", "compiler.reference", "compiler.syntax", "expert.sequences",
+                 "model.meshes", "modeler.press", "modeler.seat", "planner.build", "planner.cost",
+                 "planner.fixtures", "planner.planning", "planner.search", "relations.cache", "viz.charts",
+                 "viz.export", "viz.figures", "viz.render", "pipeline"):
+        importlib.import_module(f"archimedes.{name}")
     load_rule_sets()
     if case.get("simulate"):
         from ..sim import simulate  # noqa: F401

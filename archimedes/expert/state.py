@@ -177,7 +177,7 @@ class StateFacts:
             # seat across a small gap): those parts, by name; not one it would fall onto
             # from further away (a gear on its side in turned work, above the cover)
             rests_on = tuple(sorted(b for b in rel.oracle.blockers(p, down, within=state - {p})
-                                    if self.modeler.free_distance(p, b, down) <= self.limits.fit_lateral))
+                                    if self._within(p, b, down, self.limits.fit_lateral)))
         if on_table:
             rests_on = rests_on + ("table",)
         held = bool(self._held(p, state, up))
@@ -241,7 +241,13 @@ class StateFacts:
         down = tuple(float(-x) for x in up)
         g = self.rel.contacts
         return tuple(sorted(q for q in g.neighbors(p) if q in state and self.rel.oracle.blocked(p, q, down)
-                            and self.modeler.free_distance(p, q, down) <= self.limits.fit_lateral))
+                            and self._within(p, q, down, self.limits.fit_lateral)))
+
+    def _within(self, p, q, d, limit) -> bool:
+        """Whether ``p`` moving along ``d`` meets ``q`` within ``limit`` mm (the modeler's
+        ``free_within`` when it has one, else its free distance)."""
+        within = getattr(self.modeler, "free_within", None)
+        return within(p, q, d, limit) if within else self.modeler.free_distance(p, q, d) <= limit
 
     def _column(self, step, top, state, up, table) -> Column:
         """The free-standing column under ``top``: parts not held sideways, each resting on

@@ -401,6 +401,24 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
 CLEAR_OVERLAP = 1e-6
 
 
+def free_within(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, direction, limit: float,
+                contact: float | None = None) -> bool:
+    """Whether ``free_distance(va, fa, vb, fb, direction, contact) <= limit``, often
+    without computing it: when A, eroded as :func:`free_distance` erodes it, already
+    holds a plain common volume with B moved a little short of ``limit`` (short by more
+    than the snap to the first contact can add), the distance is at most that."""
+    contact = tol.contact if contact is None else contact
+    d = unit(direction)
+    t = limit - 2 * (0.1 * contact)
+    if t > 0:
+        man_a, man_b = _manifold(shrink(va, fa, 0.5 * contact), fa), _manifold(vb, fb)
+        if man_a is not None and man_b is not None:
+            common = man_a.translate(tuple(float(x) for x in t * d)) ^ man_b
+            if not common.is_empty() and common.volume() > CLEAR_OVERLAP:
+                return True
+    return bool(free_distance(va, fa, vb, fb, d, contact) <= limit)
+
+
 def overlap_depth(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, upto: float) -> float:
     """How deep solids A and B overlap: the least inward offset of A's surface (along its
     vertex normals) that leaves them no common volume, to 1 % of ``upto`` by bisection.

@@ -118,6 +118,16 @@ class ManifoldModeler:
             return self._free_distance(b, a, tuple(0.0 - x for x in d))
         return self._along(a, b, d, g.free_distance)
 
+    def free_within(self, a: str, b: str, direction: Sequence[float], limit: float) -> bool:
+        """Whether ``free_distance(a, b, direction) <= limit`` (:func:`~.geometry.free_within`)."""
+        return self._free_within(a, b, tuple(float(x) for x in g.unit(direction)), float(limit))
+
+    @lru_cache(maxsize=100_000)
+    def _free_within(self, a: str, b: str, d: tuple, limit: float) -> bool:
+        if b < a:        # the same distance, seen from b
+            return self._free_within(b, a, tuple(0.0 - x for x in d), limit)
+        return self._along(a, b, d, _within(limit))
+
     def _along(self, a: str, b: str, d: tuple, query):
         """``query(va, fa, vb, fb, d, contact)`` for the pair, once for all congruent
         pairs. Parts whose mating faces overlap by tessellation (the loader lets through
@@ -348,6 +358,16 @@ class ManifoldModeler:
         planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb, self.gap)
                   if not any(_on_fit(c, f) for f in fits)]
         return planar + fits
+
+
+@lru_cache(maxsize=None)
+def _within(limit: float):
+    """The pair query "free distance at most ``limit``", named for the answers' keys."""
+    def query(va, fa, vb, fb, d, contact):
+        return g.free_within(va, fa, vb, fb, d, limit, contact)
+
+    query.__name__ = f"free_within:{limit!r}"
+    return query
 
 
 def _on_fit(planar: Contact, fit: Contact) -> bool:
