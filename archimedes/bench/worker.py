@@ -2,9 +2,9 @@
 
 It prints one JSON line a stage as the stage ends (``{"stage", "seconds", "peak_mb",
 "grew_mb"}``) and a last line with what was made, so the runner keeps the stages done
-even when it stops a case at its limit. Memory is the process's resident set, sampled
-every 5 ms by a thread: ``peak_mb`` is its high-water mark during the stage, and
-``grew_mb`` how far that stands above where the stage began.
+even when it stops a case at its limit. Memory is the process's resident set:
+``peak_mb`` is its high-water mark during the stage (the kernel's, see
+:class:`RssSampler`), and ``grew_mb`` how far that stands above where the stage began.
 """
 
 from __future__ import annotations
@@ -17,27 +17,54 @@ import time
 
 
 class RssSampler:
-    """The resident set size of this process, sampled in a thread."""
+    """The resident set size of this process and its high-water mark since ``reset``.
+
+    Linux keeps the mark itself (``VmHWM``, reset by writing 5 to ``clear_refs``), so
+    nothing runs beside the stage being timed. Where that cannot be reset, a thread
+    samples the resident set every 5 ms instead (it takes the interpreter's lock that
+    often, which slows the stage a little)."""
 
     def __init__(self, interval: float = 0.005):
         import os
 
         self._page = os.sysconf("SC_PAGE_SIZE") / 2**20
         self.interval = interval
-        self.start_mb = self.peak_mb = self.now()
-        threading.Thread(target=self._run, daemon=True).start()
+        self.kernel = self._clear()
+        self.start_mb = self._peak = self.now()
+        if not self.kernel:
+            threading.Thread(target=self._run, daemon=True).start()
+
+    @staticmethod
+    def _clear() -> bool:
+        try:
+            with open("/proc/self/clear_refs", "w") as fh:
+                fh.write("5")
+            return True
+        except OSError:
+            return False
 
     def now(self) -> float:
         with open("/proc/self/statm") as fh:
             return int(fh.read().split()[1]) * self._page
 
+    @property
+    def peak_mb(self) -> float:
+        if self.kernel:
+            with open("/proc/self/status") as fh:
+                for line in fh:
+                    if line.startswith("VmHWM:"):
+                        return max(self._peak, int(line.split()[1]) / 1024.0)
+        return max(self._peak, self.now())
+
     def _run(self) -> None:
         while True:
-            self.peak_mb = max(self.peak_mb, self.now())
+            self._peak = max(self._peak, self.now())
             time.sleep(self.interval)
 
     def reset(self) -> None:
-        self.start_mb = self.peak_mb = self.now()
+        if self.kernel:
+            self._clear()
+        self.start_mb = self._peak = self.now()
 
 
 def _emit(data: dict) -> None:
@@ -59,9 +86,9 @@ def run_case(case: dict) -> None:
     rss = RssSampler()
 
     def ended(stage, seconds):
-        rss.peak_mb = max(rss.peak_mb, rss.now())
-        _emit({"stage": stage, "seconds": round(seconds, 4), "peak_mb": round(rss.peak_mb, 1),
-               "grew_mb": round(rss.peak_mb - rss.start_mb, 1)})
+        peak = rss.peak_mb
+        _emit({"stage": stage, "seconds": round(seconds, 4), "peak_mb": round(peak, 1),
+               "grew_mb": round(peak - rss.start_mb, 1)})
 
     _import_all(case)
     clock = StageClock(on_start=lambda _: rss.reset(), on_end=ended)

@@ -64,7 +64,6 @@ class SearchOutcome:
     failures: list[dict] = field(default_factory=list)
     inversions: list[str] = field(default_factory=list)     # why the rules asked to invert
     turns: list[tuple[int, str, str]] = field(default_factory=list)  # (step, orientation, why) of each turn
-    improvements: list[tuple[int, float]] = field(default_factory=list)  # (steps past the first plan, cost)
 
 
 class Controller:
@@ -234,7 +233,6 @@ class Controller:
                     out.first_nodes = out.nodes
                 if out.best_cost is None or cost < out.best_cost - 1e-9:
                     out.sequence, out.best_cost = list(prefix), cost
-                    out.improvements.append((out.nodes - out.first_nodes, cost))
                     out.turns = list(turns)
                 return True
             key = (prefix[0] if prefix else None, placed, now)
