@@ -309,6 +309,23 @@ def test_a_broken_or_oversized_cache_is_only_a_miss(tmp_path, monkeypatch):
     assert len(list((tmp_path / "relations").glob("*.json"))) == 0
 
 
+def test_an_entry_with_a_broken_answer_teaches_the_modeler_nothing(tmp_path, monkeypatch):
+    from archimedes.planner import plan_assembly
+    from archimedes.relations import cache
+
+    monkeypatch.setenv("ARCHIMEDES_CACHE_DIR", str(tmp_path))
+    asm = load_assembly("tall_stack")
+    plan_assembly(asm)                                           # relations and answers cached
+    entry = next((tmp_path / "relations").glob("*.json"))
+    data = json.loads(entry.read_text())
+    assert data["answers"]["along"]
+    data["answers"]["poses"].append([["sig", "not hex"], []])    # the last answer cannot be read
+    entry.write_text(json.dumps(data))
+    fresh = ManifoldModeler(asm)
+    assert cache.get(entry.stem, asm, fresh) is None             # a miss
+    assert not fresh._local_along and not fresh._poses           # and nothing half learnt
+
+
 def test_pairs_standing_alike_share_their_verdicts(monkeypatch):
     """The blocking oracle judges a pair of identical parts standing alike once (issue
     21): the relations are the same as when every pair is judged on its own."""

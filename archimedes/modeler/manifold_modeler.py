@@ -316,7 +316,8 @@ class ManifoldModeler:
         }
 
     def learn(self, data: dict) -> None:
-        """Take the answers that :meth:`answers` gave (for this same geometry)."""
+        """Take the answers that :meth:`answers` gave (for this same geometry): all of
+        them, or none when any cannot be read (the caller's cache entry is then a miss)."""
         def unhexed(key, raw):
             return tuple(bytes.fromhex(k) if i in raw else k for i, k in enumerate(key))
 
@@ -328,16 +329,17 @@ class ManifoldModeler:
                                   str(f["role"]), float(f["lateral"]))
             return v if v is None or isinstance(v, bool) else float(v)
 
-        for k, v in data["along"]:
-            self._local_along.setdefault(unhexed(k, (2, 3)), value(v))
-        for k, v in data["overlaps"]:
-            self._overlaps.setdefault(unhexed(k, (2,)), float(v))
-        for k, v in data["rays"]:
-            self._rays.setdefault(unhexed(k, (0, 1)), np.array(v, bool).reshape(len(v), -1))
-        for k, v in data["poses"]:
-            self._poses.setdefault(unhexed(k, (1,)), tuple(
-                RestingPose(tuple(p["down"]), p["support_area"], p["height"], p["margin"], p["tip_angle_deg"])
-                for p in v))
+        along = {unhexed(k, (2, 3)): value(v) for k, v in data["along"]}
+        overlaps = {unhexed(k, (2,)): float(v) for k, v in data["overlaps"]}
+        rays = {unhexed(k, (0, 1)): np.array(v, bool).reshape(len(v), -1) for k, v in data["rays"]}
+        poses = {unhexed(k, (1,)): tuple(RestingPose(tuple(float(x) for x in p["down"]), float(p["support_area"]),
+                                                     float(p["height"]), float(p["margin"]),
+                                                     float(p["tip_angle_deg"])) for p in v)
+                 for k, v in data["poses"]}
+        for mine, theirs in ((self._local_along, along), (self._overlaps, overlaps), (self._rays, rays),
+                             (self._poses, poses)):
+            for k, v in theirs.items():
+                mine.setdefault(k, v)
 
     def contacts(self, a: str, b: str) -> list[Contact]:
         key = self._pair_key(a, b)
