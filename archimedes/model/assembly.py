@@ -54,6 +54,17 @@ class Part:
         return hashlib.sha1(v.tobytes() + np.asarray(self.faces, np.int64).tobytes()).hexdigest()[:12]
 
     @cached_property
+    def part_from_world(self) -> np.ndarray:
+        """The inverse of ``world_from_part``, ``(4, 4)``."""
+        return np.linalg.inv(self.world_from_part)
+
+    def pose_of(self, other: "Part") -> bytes:
+        """``other``'s pose in this part's frame, rounded to 1e-9 (no negative zeros): with
+        the two part models, what a question about the pair depends on, so that identical
+        pairs in the same relative pose (a pattern's pins in their holes) share answers."""
+        return (np.round(self.part_from_world @ other.world_from_part, 9) + 0.0).tobytes()
+
+    @cached_property
     def design_vertices(self) -> np.ndarray:
         """Vertices in the design frame, ``(n, 3)``."""
         return apply(self.world_from_part, self.vertices)

@@ -390,8 +390,7 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]
     for i, j in overlapping_pairs(boxes):
         a, b = asm.parts[names[i]], asm.parts[names[j]]
         # identical parts in the same relative pose have the same common volume
-        key = (a.signature, b.signature,
-               (np.round(np.linalg.solve(a.world_from_part, b.world_from_part), 9) + 0.0).tobytes())
+        key = (a.signature, b.signature, a.pose_of(b))
         if key not in seen:
             vol = (a.solid ^ b.solid).volume()
             depth = (overlap_depth(a.design_vertices, a.faces, b.design_vertices, b.faces, limits.overlap_depth)

@@ -175,8 +175,7 @@ class ManifoldModeler:
         frame. Identical parts in the same relative pose (the pins of a pattern in their
         holes) share every answer, which is then computed once."""
         pa, pb = self._part(a), self._part(b)
-        a_from_b = np.linalg.solve(pa.world_from_part, pb.world_from_part)
-        return pa.signature, pb.signature, _rounded(a_from_b).tobytes()
+        return pa.signature, pb.signature, pa.pose_of(pb)
 
     def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
         return self._collides(a, b, tuple(float(x) for x in g.unit(direction)))

@@ -50,15 +50,15 @@ class BlockingOracle:
         orientation, B's pose relative to A (to 1e-9) and the direction."""
         pair = self._pairs.get((a, b))
         if pair is None:
-            (sig_a, turned, a_from_world), (sig_b, _, _) = self._pose(a), self._pose(b)
-            a_from_b = a_from_world @ self.assembly.parts[b].world_from_part
-            pair = self._pairs[(a, b)] = (sig_a, sig_b, turned, (np.round(a_from_b, 9) + 0.0).tobytes())
+            pa, pb = self.assembly.parts[a], self.assembly.parts[b]
+            pair = self._pairs[(a, b)] = (pa.signature, pb.signature, self._turned(a), pa.pose_of(pb))
         return pair + (d,)
 
     @lru_cache(maxsize=None)
-    def _pose(self, name: str) -> tuple:
-        p = self.assembly.parts[name]
-        return p.signature, (np.round(p.world_from_part[:3, :3], 9) + 0.0).tobytes(), np.linalg.inv(p.world_from_part)
+    def _turned(self, name: str) -> bytes:
+        """The part's orientation in the design frame (the silhouettes' 2D boxes are
+        taken in a frame fixed to the direction, so a pair turned about it differs)."""
+        return (np.round(self.assembly.parts[name].world_from_part[:3, :3], 9) + 0.0).tobytes()
 
     # --- per-direction data -----------------------------------------------------------
     @lru_cache(maxsize=None)
@@ -193,18 +193,9 @@ class BlockingOracle:
 
 
 def _key(d) -> tuple:
-    """A direction as the unit tuple every cache is keyed by."""
-    if type(d) is tuple:
-        known = _KEYS.get(d)
-        if known is not None:
-            return known
-    key = _unit_key(tuple(float(x) for x in d))
-    if type(d) is tuple:
-        _KEYS[d] = key
-    return key
-
-
-_KEYS: dict[tuple, tuple] = {}          # a direction tuple as given -> its key
+    """A direction as the unit tuple every cache is keyed by (a tuple is looked up as
+    it is given)."""
+    return _unit_key(d if type(d) is tuple else tuple(float(x) for x in d))
 
 
 @lru_cache(maxsize=4096)
