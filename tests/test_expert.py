@@ -170,6 +170,26 @@ def test_an_engine_used_again_judges_as_a_new_one(wheel):
     assert len(ev._spare) == 1 and not ev._engines
 
 
+def test_retractions_matched_together_judge_as_one_at_a_time(wheel, monkeypatch):
+    """A prefix engine backs up by retracting the facts past the common prefix and
+    leaves their matching to the next declaration (issue 21): every step judged while
+    backtracking over the wheel's orders says what it says with each retraction matched
+    as it is made."""
+    from archimedes.expert.engine import BaseEngine
+
+    orders = [WELD_LAST, GOOD, ["base_disk", "top_disk", "pin_1", "arbor", "pin_2"], GOOD[:3] + COGS, GOOD]
+
+    def judge():
+        ev = evaluator(wheel, disabled=NO_TABLE)
+        return [(ev.check_step(order[:k], order[k]), ev.check_step(order[:k], "washer"))
+                for order in orders for k in range(1, len(order))]
+
+    together = judge()
+    monkeypatch.setattr(BaseEngine, "retract_all", lambda self, ids: [self.retract(fid) for fid in ids])
+    assert judge() == together
+    assert any(not step.feasible for pair in together for step in pair)
+
+
 def test_explanations_name_the_rule_and_its_facts(wheel):
     text = "\n".join(evaluator(wheel).evaluate(GOOD).explain())
     assert "support_surface_below_base: A part cannot be placed through the support surface" in text

@@ -18,6 +18,7 @@ import trimesh
 from archimedes.model import library_names, load_assembly
 from archimedes.model.csg import arrays_to_manifold
 from archimedes.modeler import ManifoldModeler
+from archimedes.expert import load_params
 from archimedes.planner import PlanningError, plan_assembly, validate
 
 PINS = ["pin_1", "pin_2", "pin_3", "pin_4"]
@@ -122,6 +123,27 @@ def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     assert bounded["best_cost"] == unbounded["best_cost"]
     assert bounded["sequence"] == unbounded["sequence"]
     assert bounded["nodes"] < unbounded["nodes"]
+
+
+def test_the_bound_counts_the_tool_changes_that_the_order_forces(wheel_plan):
+    """The bound's tool changes (issue 21): after the wheel's base disk (vacuum), the
+    chain top disk, pins, cogs (gripper), wheel (vacuum), washer (gripper) forces three
+    changes, and the welder, off that chain, one more: the four the cheapest plan makes."""
+    from archimedes.expert.sequences import item_order
+    from archimedes.planner.cost import tool_changes_along
+    from archimedes.relations import analyze
+
+    asm, result = wheel_plan
+    order = item_order(asm, analyze(asm, ManifoldModeler(asm)))
+    after = {x: frozenset(order.successors(x)) for x in order.nodes}
+    params = load_params()
+    remaining = [x for x in order.nodes if x != "base_disk"]
+    tools = {"gripper", "vacuum", "welder"}
+    assert tool_changes_along(asm, after, remaining, "+z", "vacuum", tools, params, {}) == 4
+    assert result.cost["tool_changes"] == 4
+    # with the gripper in hand and only the cogs, wheel and washer to come: two
+    assert tool_changes_along(asm, after, ["cog_1", "cog_2", "wheel", "washer"], "+z", "gripper",
+                              {"gripper", "vacuum"}, params, {}) == 2
 
 
 def test_plan_steps_carry_what_the_compiler_needs(wheel_plan):

@@ -71,6 +71,19 @@ class BaseEngine(KnowledgeEngine):
     def get_rules(self):
         return [r for r in super().get_rules() if r._wrapped.__name__ not in self.disabled]
 
+    def retract_all(self, ids) -> None:
+        """Retract the facts ``ids``, in that order, and leave the matching to the next
+        declaration or run: experta matches each retraction when it is made, and then
+        asks every rule's conflict set for its changes (the whole network, once a
+        fact), but while it runs it only records them, so the matcher takes them all in
+        one pass, deletions first, as it would one by one."""
+        running, self.running = self.running, True
+        try:
+            for fid in ids:
+                self.retract(fid)
+        finally:
+            self.running = running
+
     def run(self, steps=float("inf")):
         """experta's run loop, recording each activation (rule and matched facts).
 

@@ -275,8 +275,7 @@ class _PrefixEngine:
             if fid < mark:
                 break
             newest.append(fid)
-        for fid in reversed(newest):
-            self.engine.retract(fid)
+        self.engine.retract_all(reversed(newest))      # matched with the next layer or step
 
     def set_prefix(self, prefix: list[str]):
         """Bring the engine to ``prefix``'s layers, with nothing else declared, and

@@ -34,6 +34,7 @@ class StateFacts:
         self.fixtures = tuple(fixtures)
         self.limits = model_tolerances()
         self._fits: dict[tuple, object] = {}       # (part, other, way out) -> its fit or None
+        self._known: dict[tuple, list] = {}        # a step's facts but its State, by what they depend on
         self._near_parts: dict[str, frozenset] = {}
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
@@ -64,6 +65,7 @@ class StateFacts:
         other = StateFacts.__new__(StateFacts)
         other.__dict__.update(self.__dict__)
         other.fixtures = tuple(fixtures)
+        other._known = {}
         return other
 
     def _here(self, up) -> list:
@@ -110,16 +112,31 @@ class StateFacts:
 
     # --- one state ------------------------------------------------------------------
     def step(self, step, item, placed, welded, up, orientation, table):
-        """The facts of adding ``item`` to ``placed``, and the support surface's level."""
+        """The facts of adding ``item`` to ``placed``, and the support surface's level.
+
+        Apart from the State (which names the order), they depend only on the item, the
+        set of parts placed, which way is up and the support surface: the search meets
+        the same set again in other orders (a third of the wheel's steps, half of a
+        200-part stack's), and they are worked out once."""
         placed_parts = [p for p in placed if not p.startswith("weld:")]
         loose = tuple(p for p in placed_parts if p in self._aligned_pins and self._loose(p, welded))
         kind = "weld" if item.startswith("weld:") else "part"
         facts = [State(step=step, placed=tuple(placed), new=item, kind=kind,
                        orientation=ORIENTATION_NAMES.get(orientation, orientation), loose=loose)]
-        if kind == "weld":
-            facts.append(self._weld_visibility(step, item[5:], placed_parts, up))
-            return facts, table
-        p = item
+        key = (item, frozenset(placed_parts), tuple(float(x) for x in up), table)
+        if key not in self._known:
+            if kind == "weld":
+                found = [self._weld_visibility(step, item[5:], placed_parts, up)]
+            else:
+                found, table = self._part_facts(step, item, placed_parts, up, table)
+            self._known[key] = [(type(f), {k: v for k, v in f.as_dict().items() if k != "step"}) for f in found], table
+        known, table = self._known[key]
+        return facts + [cls(step=step, **fields) for cls, fields in known], table
+
+    def _part_facts(self, step, p, placed_parts, up, table):
+        """The facts of part ``p`` coming into the parts ``placed_parts``: how it can come
+        in, its fits, a push from the side, its support (:meth:`step`)."""
+        facts = []
         part = self.asm.parts[p]
         v = part.design_vertices
         low = float((v @ up).min())

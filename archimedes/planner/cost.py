@@ -64,7 +64,7 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
 
 
 def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict,
-               memo: dict | None = None) -> float | None:
+               memo: dict | None = None, after: dict | None = None) -> float | None:
     """A lower bound on the cost of every plan that goes on from the operators ``ops``
     with the items ``remaining`` (the search's branch and bound), or ``None`` when no
     bound holds (a negative duration or weight: then a cost may fall as steps are added).
@@ -76,8 +76,16 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     when the last operator so far is one of theirs); and every tool that some item
     still to come needs whichever way the work stands (the welder for a weld; a part
     whose tool is the same in all six orientations) and that is not the one in hand
-    costs a change. ``memo`` keeps each part's tool in all orientations (None: they
-    differ) from one call to the next.
+    costs a change. While the work stays as it stands, the tools the items to come need
+    that way are known, and with ``after`` (each item's successors in the search's
+    precedence order) so are the chains of items that must come one after the other:
+    along a chain every change of tool is a change in the plan too, and every tool off
+    the chain costs a change more (:func:`tool_changes_along`). The bound takes the
+    lesser of those changes and a turn's cost (the flipper's) plus the changes of the
+    tools needed whichever way; with only the base placed the search may still set it
+    down another way at no cost, and only the latter holds. ``memo`` keeps each part's
+    tool in all orientations (None: they differ), its tool in each, and the chains,
+    from one call to the next.
     """
     d, w = params["durations"], params["planner"]
     memo = {} if memo is None else memo
@@ -89,26 +97,90 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     increment = min(d["multi-insert"], d["multi-onsert"])
     last = next((op for op in reversed(grouped) if op["kind"] != "reorient"), None)
     in_hand = last.get("signature") if last and last["kind"].endswith(("insert", "onsert")) else None
+    standing = next((op.get("orientation", orientation) for op in reversed(grouped)), orientation)
     alike: dict[str, int] = {}
-    needed, least = set(), now["total"]
+    needed, staying, least = set(), set(), now["total"]
     spots = {w.name: max(1, len(w.points)) for w in asm.welds}
     for item in remaining:
         if item.startswith("weld:"):
             least += d["weld"] * spots.get(item[5:], 1)
             needed.add("welder")
+            staying.add("welder")
             continue
         alike[asm.parts[item].signature] = alike.get(asm.parts[item].signature, 0) + 1
         if item not in memo:
-            tools = {tool_for(asm, item, params, up) for up in UPS.values()}
-            memo[item] = tools.pop() if len(tools) == 1 else None
+            tools = {name: tool_for(asm, item, params, up) for name, up in UPS.items()}
+            memo.update({(item, name): tool for name, tool in tools.items()})
+            memo[item] = tools["+z"] if len(set(tools.values())) == 1 else None
         if memo[item] is not None:
             needed.add(memo[item])
+        staying.add(memo.get((item, standing), memo[item]))
     for signature, k in alike.items():
         least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
     tool = now["tools"][-1] if now["tools"] else None
-    changes = len(needed - {tool}) if tool is not None else max(0, len(needed) - 1)
+
+    def changes(tools: set) -> int:
+        tools.discard(None)
+        return len(tools - {tool}) if tool is not None else max(0, len(tools) - 1)
+
+    change = d["tool_change"] + w["weight_tool_change"]
+    least_changes = changes(needed) * change
+    # set down another way at no cost: only the base placed, never turned
+    free_turn = len(grouped) == 1 and grouped[0]["kind"] != "reorient"
+    if not free_turn and standing in UPS:
+        staying_changes = changes(staying)
+        if after is not None and None not in staying:
+            staying_changes = max(staying_changes, tool_changes_along(
+                asm, after, remaining, standing, tool, staying, params, memo))
+        turn = d["reorient"] + w["weight_reorientation"]
+        least_changes = min(staying_changes * change, turn + least_changes)
     # (to the thousandth that totals are rounded to)
-    return least + changes * (d["tool_change"] + w["weight_tool_change"])
+    return least + least_changes
+
+
+def tool_changes_along(asm, after: dict, remaining, standing: str, tool, tools: set, params: dict,
+                       memo: dict) -> int:
+    """The fewest tool changes of every order of ``remaining`` (a set closed under
+    ``after``, each item's successors) made with the work standing ``standing`` up and
+    ``tool`` in hand (None: none yet), the items needing ``tools`` between them.
+
+    Along any chain of items that precede one another, each change of tool between
+    consecutive items of the chain is a change in the order too, and the changes
+    between different pairs are different ones; a tool needed by no item of the chain
+    (nor in hand) takes a run of its own, one change more each. So for each item the
+    chain from it with the most changes is found once (and its tools), and the bound
+    is the best over the items to come."""
+    key = ("chains", standing, id(after))
+    if key not in memo or memo[key][0] is not after:
+        up = UPS[standing]
+        tool_of = {}
+        for x in after:
+            tool_of[x] = "welder" if x.startswith("weld:") else memo.get((x, standing)) or tool_for(asm, x, params, up)
+        best: dict[str, tuple[int, frozenset]] = {}
+        for x in reversed(list(_topological(after))):
+            options = [(0, frozenset((tool_of[x],)))]
+            for y in after[x]:
+                n, used = best[y]
+                options.append((n + (tool_of[y] != tool_of[x]), used | {tool_of[x]}))
+            best[x] = max(options, key=lambda o: (o[0], len(o[1]), sorted(o[1])))
+        memo[key] = (after, best, tool_of)
+    _, best, tool_of = memo[key]
+    out = 0
+    for x in remaining:
+        n, used = best[x]
+        n += tool is not None and tool != tool_of[x]
+        out = max(out, n + len(tools - used - {tool}))
+    return out
+
+
+def _topological(after: dict):
+    """Items in an order where each comes before its successors."""
+    import networkx as nx
+
+    g = nx.DiGraph()
+    g.add_nodes_from(sorted(after))
+    g.add_edges_from((x, y) for x in sorted(after) for y in sorted(after[x]))
+    return nx.lexicographical_topological_sort(g)
 
 
 def estimate_ops(asm, steps: list[dict]) -> list[dict]:

@@ -136,7 +136,14 @@ def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> 
             return None
         sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table)) + seat(s, table, height)
         solid = _apply(sleeve, back)
-        if all((solid ^ asm.parts[other].solid).volume() <= 1e-3 for other in asm.names):
+        if all(_apart(solid, asm.parts[other].solid) or (solid ^ asm.parts[other].solid).volume() <= 1e-3
+               for other in asm.names):
             v, f = manifold_to_arrays(solid)
             return FixtureDesign(name or f"cradle_{part}", "cradle", tuple(float(x) for x in up), {}, (part,), v, f)
     return None
+
+
+def _apart(a, b) -> bool:
+    """Whether two solids' bounding boxes are apart (then they cannot overlap)."""
+    box_a, box_b = a.bounding_box(), b.bounding_box()
+    return any(box_b[i] > box_a[i + 3] or box_b[i + 3] < box_a[i] for i in range(3))

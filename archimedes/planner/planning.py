@@ -31,8 +31,8 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
 
     tools: dict = {}
 
-    def least(step_ops, remaining, orientation, fixtures):
-        return least_cost(asm, step_ops, remaining, orientation, fixtures, params, tools)
+    def least(step_ops, remaining, orientation, fixtures, after=None):
+        return least_cost(asm, step_ops, remaining, orientation, fixtures, params, tools, after)
 
     cost_fn.least = least           # the search's bound
 

@@ -169,7 +169,8 @@ class Controller:
             return self.budget_seconds is not None and time.monotonic() - start > self.budget_seconds
 
         before = {x: frozenset(order.predecessors(x)) for x in self.items}
-        alike = {x: (self.signature.get(x, x), before[x], frozenset(order.successors(x))) for x in self.items}
+        successors = {x: frozenset(order.successors(x)) for x in self.items}
+        alike = {x: (self.signature.get(x, x), before[x], successors[x]) for x in self.items}
 
         def candidates(prefix, placed):
             ready = [x for x in self.items if x not in placed and before[x] <= placed]
@@ -245,7 +246,7 @@ class Controller:
             bound, bounded_key = None, None
             if out.sequence is not None and least is not None and prefix:
                 bound = least(list(ops), [x for x in self.items if x not in placed], orientation,
-                              self._standing_on(fixtures, orientation, turns))
+                              self._standing_on(fixtures, orientation, turns), successors)
                 last = ops[-1] if ops else {}
                 bounded_key = (key, last.get("kind"), tuple(last.get("parts", ())), last.get("direction"),
                                last.get("orientation"), tuple(sorted({t[1] for t in turns})))
@@ -307,6 +308,7 @@ class Controller:
             pass
         out.seconds = time.monotonic() - start
         if out.sequence is not None:
+            ev.retire()             # the final evaluation takes a step-judging engine, reset
             out.evaluation = ev.evaluate(out.sequence, orientation, turns={k: o for k, o, _ in out.turns})
         return out
 
