@@ -85,8 +85,10 @@ def test_the_naive_ratio_is_read_beside_each_target():
 
 
 def test_a_case_over_its_limit_keeps_the_stages_it_finished():
-    r = run_case({"family": "stack", "size": 41, "mode": "naive"}, limit=3.0)
-    assert r["outcome"] == "over the 3 s limit" and "load" in r["stages"] and "plan" not in r["stages"]
+    # the limit leaves a slow machine time for the imports and the load (a 3 s limit did
+    # not, under the parallel tests), and the naive relations of 41 parts take a minute
+    r = run_case({"family": "stack", "size": 41, "mode": "naive"}, limit=15.0)
+    assert r["outcome"] == "over the 15 s limit" and "load" in r["stages"] and "plan" not in r["stages"]
 
 
 def test_the_multi_family_plans_past_the_cells_reach():

@@ -170,6 +170,27 @@ def test_an_engine_used_again_judges_as_a_new_one(wheel):
     assert len(ev._spare) == 1 and not ev._engines
 
 
+@pytest.mark.parametrize("order", [GOOD, GOOD[:7] + COGS + ["weld:disk_weld", "wheel", "washer"]])
+def test_the_search_judgement_of_a_sequence_is_its_evaluation(wheel, order):
+    """A step engine's layers hold what judging each step concluded, as the evaluation
+    leaves them (issue 21): the steps judged one after another, each on the layers of
+    those before, say what evaluating the whole sequence says, fact for fact, with the
+    pins and the cogs grouped into multi-operators; so the search's judgement of its
+    best plan is that plan's evaluation."""
+    ev = evaluator(wheel, disabled=NO_TABLE)
+    steps = []
+    for k, item in enumerate(order):
+        ev.check_step(order[:k], "washer", "+z", [s.concluded for s in steps])   # a sibling judged between
+        steps.append(ev.check_step(order[:k], item, "+z", [s.concluded for s in steps]))
+    judged = ev.conclude(order, "+z", steps)
+    evaluated = evaluator(wheel, disabled=NO_TABLE).evaluate(order)
+    assert judged.feasible and evaluated.feasible
+    assert judged.explain(facts=True) == evaluated.explain(facts=True)
+    assert judged.operators == evaluated.operators
+    assert [s.operator for s in judged.steps] == [s.operator for s in evaluated.steps]
+    assert {"multi-insert", "multi-onsert"} <= {o["kind"] for o in judged.operators}
+
+
 def test_retractions_matched_together_judge_as_one_at_a_time(wheel, monkeypatch):
     """A prefix engine backs up by retracting the facts past the common prefix and
     leaves their matching to the next declaration (issue 21): every step judged while

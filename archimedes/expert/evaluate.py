@@ -11,7 +11,7 @@ orientation is the design-frame direction that points up in the world: ``+z``
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -48,6 +48,8 @@ class StepResult:
     infeasible: list[dict]
     reorders: list[dict]
     firings: list[Firing] = field(default_factory=list)
+    # what the rules declared judging a feasible step: the step's layer, once it is taken
+    concluded: tuple = field(default=(), compare=False, repr=False)
 
     @property
     def feasible(self) -> bool:
@@ -160,24 +162,33 @@ class Evaluator:
                 layer.insert(0, Welded(weld=item[5:]))
             engine.declare(*layer)
             engine.run()           # lets operators of consecutive steps group
-        ops = sorted((_plain(f) for f in engine.facts.values() if isinstance(f, Operator)),
-                     key=lambda o: o["first_step"])
-        for s in steps:
-            s.operator = next((o for o in ops if o["first_step"] <= s.step <= o["last_step"]), s.operator)
-        declared = max(engine.facts.keys(), default=-1) + 1 if hasattr(engine.facts, "keys") else 0
         self._spare.append(engine)
-        return Evaluation(list(sequence), orientation, steps, ops, declared)
+        return _evaluation(engine, sequence, orientation, steps)
 
-    def check_step(self, prefix: list[str], item: str, orientation: str = "+z") -> StepResult:
+    def conclude(self, sequence: list[str], orientation: str, steps: list[StepResult]) -> Evaluation:
+        """The evaluation of ``sequence`` from the search's own judgement of each of its
+        steps in ``orientation`` (``steps``, in order, each :meth:`check_step`'s): the
+        step engine takes each step's layer, as :meth:`evaluate` does, and the operators
+        group. It says what :meth:`evaluate` would, without judging every step again
+        (a sequence turned between steps is evaluated anew)."""
+        prefixed = self._prefix_engine(orientation)
+        engine = prefixed.set_prefix(sequence, [s.concluded for s in steps])
+        return _evaluation(engine, sequence, orientation, [replace(s) for s in steps])
+
+    def check_step(self, prefix: list[str], item: str, orientation: str = "+z",
+                   concluded: list[tuple] | None = None) -> StepResult:
         """Judge adding ``item`` after ``prefix`` (taken as feasible), reusing one engine.
 
-        The engine keeps the facts of the prefix it last judged, layer by layer (an item's
-        Placed and Welded facts and whatever the rules concluded from them): a search
-        that extends its prefix by one item declares one layer, and backtracking
-        retracts only the layers past the common prefix."""
+        The engine keeps the facts of the prefix it last judged, layer by layer, as
+        :meth:`evaluate` leaves them: each item's conclusions from judging its step
+        (``concluded``, one tuple an item, each a :class:`StepResult`'s; without them
+        the prefix is taken as placed, with none), its Placed and Welded facts, and
+        whatever the rules conclude from those. A search that extends its prefix by one item
+        declares one layer, and backtracking retracts only the layers past the common
+        prefix."""
         up = np.array(ORIENTATIONS[orientation])
         prefixed = self._prefix_engine(orientation)
-        engine = prefixed.set_prefix(prefix)
+        engine = prefixed.set_prefix(prefix, self._layers(prefix, concluded))
         welded = {x[5:] for x in prefix if x.startswith("weld:")}
         # the support surface: the base of the first part, the one resting on the table
         table = self.state.table(prefix, up)
@@ -185,20 +196,33 @@ class Evaluator:
         facts, _ = self.state.step(step, item, list(prefix), welded, up, orientation, table)
         engine.declare(*facts)
         engine.run()
-        return self._collect(engine, step, item, list(engine.firings), since=prefixed.marks[-1])
+        result = self._collect(engine, step, item, list(engine.firings), since=prefixed.marks[-1])
+        if result.feasible:         # a step that can be taken: its layer
+            result.concluded = _concluded(engine, prefixed.marks[-1], facts)
+        return result
 
-    def check_turn(self, prefix: list[str], orientation: str) -> StepResult:
+    def check_turn(self, prefix: list[str], orientation: str, concluded: list[tuple] | None = None) -> StepResult:
         """Judge turning the partial assembly ``prefix`` (taken as feasible) to
         ``orientation`` before its next step: the rules see each part's support, how far
         it reaches below the support surface and the free-standing columns again, on the
-        base part's new underside."""
+        base part's new underside. ``concluded`` as for :meth:`check_step`."""
         up = np.array(ORIENTATIONS[orientation])
         prefixed = self._prefix_engine(orientation)
-        engine = prefixed.set_prefix(prefix)
+        engine = prefixed.set_prefix(prefix, self._layers(prefix, concluded))
         step = len(prefix)
         engine.declare(*self.state.turn(step, list(prefix), up, orientation))
         engine.run()
         return self._collect(engine, step, "turn", list(engine.firings), since=prefixed.marks[-1])
+
+    @staticmethod
+    def _layers(prefix, concluded) -> list[tuple]:
+        """Each prefix item's conclusions from judging its step: ``concluded``, or none
+        (the prefix taken as placed)."""
+        if concluded is None:
+            return [()] * len(prefix)
+        if len(concluded) != len(prefix):
+            raise ValueError("one tuple of conclusions an item of the prefix")
+        return list(concluded)
 
     def _prefix_engine(self, orientation: str) -> "_PrefixEngine":
         """The engine that judges steps in ``orientation`` under these fixtures (one per
@@ -263,7 +287,7 @@ class _PrefixEngine:
         for f in static_facts:
             engine.declare(f)
         engine.run()
-        self.items: list[str] = []
+        self.items: list[tuple[str, tuple]] = []      # (item, what judging its step concluded) a layer
         self.marks = [self._top()]       # marks[i]: the first fact id past layer i
 
     def _top(self) -> int:
@@ -277,26 +301,53 @@ class _PrefixEngine:
             newest.append(fid)
         self.engine.retract_all(reversed(newest))      # matched with the next layer or step
 
-    def set_prefix(self, prefix: list[str]):
+    def set_prefix(self, prefix: list[str], concluded: list[tuple]):
         """Bring the engine to ``prefix``'s layers, with nothing else declared, and
-        return it with its firings cleared."""
+        return it with its firings cleared. A layer is what judging the item's step
+        concluded (``concluded``), then its Placed and Welded facts, and what the rules
+        conclude from those, as :meth:`Evaluator.evaluate` leaves a step."""
         keep = 0
-        while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep]:
+        while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep][0] \
+                and concluded[keep] == self.items[keep][1]:
             keep += 1
         self._retract_from(self.marks[keep])
         del self.items[keep:], self.marks[keep + 1:]
         engine = self.engine
         for step in range(keep, len(prefix)):
             x = prefix[step]
-            layer = [Placed(item=x, step=step, after=step - 1)]
+            layer = [f.copy() for f in concluded[step]] + [Placed(item=x, step=step, after=step - 1)]
             if x.startswith("weld:"):
                 layer.append(Welded(weld=x[5:]))
             engine.declare(*layer)
             engine.run()
-            self.items.append(x)
+            self.items.append((x, concluded[step]))
             self.marks.append(self._top())
         engine.firings = []
         return engine
+
+
+def _evaluation(engine, sequence, orientation: str, steps: list[StepResult]) -> Evaluation:
+    """The evaluation of ``sequence`` whose ``steps`` left ``engine`` as it is: the
+    Operator facts there, as the rules grouped them, give each step its operator."""
+    ops = sorted((_plain(f) for f in engine.facts.values() if isinstance(f, Operator)), key=lambda o: o["first_step"])
+    for s in steps:
+        s.operator = next((o for o in ops if o["first_step"] <= s.step <= o["last_step"]), s.operator)
+    declared = max(engine.facts.keys(), default=-1) + 1 if hasattr(engine.facts, "keys") else 0
+    return Evaluation(list(sequence), orientation, steps, ops, declared)
+
+
+def _concluded(engine, since: int, declared) -> tuple:
+    """The facts in ``engine`` from id ``since`` on that are not the facts ``declared``
+    for the step: what the rules concluded, for the step's layer (declared as copies
+    when the layer is: the engine retracts these)."""
+    mine = {id(f) for f in declared}
+    out = []
+    for fid in reversed(engine.facts):             # ids ascend: newest first, down to since
+        if fid < since:
+            break
+        if id(engine.facts[fid]) not in mine:
+            out.append(engine.facts[fid])
+    return tuple(reversed(out))
 
 
 def _next_id(engine) -> int:

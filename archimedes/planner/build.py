@@ -41,11 +41,17 @@ def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
     item of j in the geometric order, when j builds on parts that i placed (its base), or
     when either is a weld (the rules place welds between the steps around them: pins
     before, covering parts after). The transitive reduction of that."""
-    closure = nx.transitive_closure_dag(items_order) if nx.is_directed_acyclic_graph(items_order) else items_order
     owner = {}
     for s in steps:
         for item in s["_items"]:
             owner[item] = s["index"]
+    # the reduction depends on the paths alone: when every item is a step's and the steps
+    # follow the order one way (upright) or the other (inverted), the order's own edges
+    # give the steps the paths its closure would, without the closure's n^2 edges
+    ways = {owner[u] < owner[v] for u, v in items_order.edges if u in owner and v in owner and owner[u] != owner[v]}
+    closure = items_order
+    if (len(ways) > 1 or not set(items_order) <= set(owner)) and nx.is_directed_acyclic_graph(items_order):
+        closure = nx.transitive_closure_dag(items_order)
     g = nx.DiGraph()
     g.add_nodes_from(s["index"] for s in steps)
     for u, v in closure.edges:

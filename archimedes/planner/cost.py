@@ -36,20 +36,31 @@ def step_operator(step: dict) -> dict:
             "surfaces": (step["weld"] or {}).get("surfaces", ())}
 
 
-def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None) -> dict:
+def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, inversions: int | None = None,
+              memo: dict | None = None) -> dict:
     """The cost breakdown of a plan's operators (seconds, and weighted counts). ``ops``
     may hold the search's ``reorient`` records (turns of the partial assembly), and an
     operator may name the ``orientation`` it is made in (else ``orientation``): its
     tool is chosen for the part standing that way. ``tools`` has one entry an operator
-    that is not a turn."""
+    that is not a turn. ``memo`` keeps each part's tool in each orientation, by
+    ``(part, orientation)``, from one call to the next (the search costs every plan it
+    finds and bounds every prefix)."""
     w = params["planner"]
     d = params["durations"]
+    memo = {} if memo is None else memo
     tools = []
     for op in ops:
         if op["kind"] == "reorient":
             continue
-        up = UPS.get(op.get("orientation", orientation), UPS["+z"])
-        tools.append("welder" if op["kind"] == "weld" else tool_for(asm, op["parts"][0], params, up))
+        if op["kind"] == "weld":
+            tools.append("welder")
+            continue
+        name = op.get("orientation", orientation)
+        name = name if name in UPS else "+z"
+        key = (op["parts"][0], name)
+        if key not in memo:
+            memo[key] = tool_for(asm, op["parts"][0], params, UPS[name])
+        tools.append(memo[key])
     changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
     turns = sum(1 for op in ops if op["kind"] == "reorient")
     inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
@@ -92,7 +103,7 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     if min(list(d.values()) + [v for k, v in w.items() if k.startswith("weight_")]) < 0:
         return None
     grouped = estimate_ops(asm, ops)
-    now = plan_cost(asm, grouped, orientation, fixtures, params)
+    now = plan_cost(asm, grouped, orientation, fixtures, params, memo=memo)
     single = min(d["place"], d["insert"], d["onsert"])
     increment = min(d["multi-insert"], d["multi-onsert"])
     last = next((op for op in reversed(grouped) if op["kind"] != "reorient"), None)

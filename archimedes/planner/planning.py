@@ -26,10 +26,10 @@ def _controller(asm, params, rule_dirs, disabled, budget, open_modeler=ManifoldM
     ev = Evaluator(asm, rel, modeler, params, rule_dirs, disabled, approach_cone_deg=approach_cone_deg)
     sig = {p: asm.parts[p].signature for p in asm.names}
 
-    def cost_fn(step_ops, orientation, fixtures):
-        return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params)["total"]
+    tools: dict = {}            # each part's tool, by orientation (and in all of them)
 
-    tools: dict = {}
+    def cost_fn(step_ops, orientation, fixtures):
+        return plan_cost(asm, estimate_ops(asm, step_ops), orientation, fixtures, params, memo=tools)["total"]
 
     def least(step_ops, remaining, orientation, fixtures, after=None):
         return least_cost(asm, step_ops, remaining, orientation, fixtures, params, tools, after)

@@ -187,17 +187,22 @@ class Controller:
             return out_
 
         ops: list[dict] = []        # the operator of each accepted step of the prefix
+        taken: list = []            # the rules' judgement of each accepted step (its layer)
+        best_steps: list = []       # those of the best plan, when it was not turned
         least = getattr(self.cost_fn, "least", None)     # a lower bound on a prefix's completions
         pruned = [0]                # prefixes cut because no completion could cost less
         bounded: dict[tuple, float] = {}    # a state every way on from which was cut, at what bound
         judged_turns: dict[tuple, object] = {}     # (prefix, orientation) -> the rules' verdict
+
+        def layers():
+            return [r.concluded for r in taken]
 
         def check_turn(prefix, to):
             """The rules' verdict on turning ``prefix`` to ``to``: the same for every
             candidate that asks for it after that prefix, so judged once."""
             key = (tuple(prefix), to)
             if key not in judged_turns:
-                judged_turns[key] = ev.check_turn(prefix, to)
+                judged_turns[key] = ev.check_turn(prefix, to, layers())
             return judged_turns[key]
 
         turns: list[tuple[int, str, str]] = []     # (step, orientation, why) of each turn made
@@ -221,7 +226,9 @@ class Controller:
 
         def extend(prefix, placed, x, result, now) -> bool:
             ops.append(dict(result.operator or {"kind": "place", "parts": (x,)}, orientation=now))
+            taken.append(result)
             found = dfs(prefix + [x], placed | {x}, now)
+            taken.pop()
             ops.pop()
             return found
 
@@ -235,6 +242,7 @@ class Controller:
                 if out.best_cost is None or cost < out.best_cost - 1e-9:
                     out.sequence, out.best_cost = list(prefix), cost
                     out.turns = list(turns)
+                    best_steps[:] = [] if turns else taken
                 return True
             key = (prefix[0] if prefix else None, placed, now)
             if key in failed:
@@ -263,7 +271,7 @@ class Controller:
                     out.exhaustive = False
                     raise Budget
                 out.nodes += 1
-                step = ev.check_step(prefix, x, now)
+                step = ev.check_step(prefix, x, now, layers())
                 if step.feasible:
                     found = extend(prefix, placed, x, step, now) or found
                     continue
@@ -274,17 +282,18 @@ class Controller:
                     # with only the base placed, and never turned, it is placed that way
                     # instead: no turn at all
                     first = len(prefix) == 1 and not turns
-                    turned = ev.check_step([], prefix[0], to) if first else check_turn(prefix, to)
+                    turned = ev.check_step([], prefix[0], to, []) if first else check_turn(prefix, to)
                     if not turned.feasible:
                         note(turned, to, steer=False)
                         continue
-                    after = ev.check_step(prefix, x, to)
+                    after = ev.check_step(prefix, x, to, [turned.concluded] if first else layers())
                     if not after.feasible:
                         note(after, to, steer=False)
                         continue
                     if first:
-                        base_op = ops[0]
+                        base_op, base_step = ops[0], taken[0]
                         ops[0] = dict(turned.operator or base_op, orientation=to)
+                        taken[0] = turned
                         turns.append((0, to, why))
                     else:
                         ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
@@ -293,7 +302,7 @@ class Controller:
                     found = extend(prefix, placed, x, after, to) or found
                     turns.pop()
                     if first:
-                        ops[0] = base_op
+                        ops[0], taken[0] = base_op, base_step
                     else:
                         ops.pop()
             if not found and pruned[0] == cut_before:
@@ -307,7 +316,10 @@ class Controller:
         except Budget:
             pass
         out.seconds = time.monotonic() - start
-        if out.sequence is not None:
+        if out.sequence is not None and best_steps:
+            # the search judged every step of the plan: those judgements are its evaluation
+            out.evaluation = ev.conclude(out.sequence, orientation, best_steps)
+        elif out.sequence is not None:
             ev.retire()             # the final evaluation takes a step-judging engine, reset
             out.evaluation = ev.evaluate(out.sequence, orientation, turns={k: o for k, o, _ in out.turns})
         return out
