@@ -232,3 +232,43 @@ def test_pattern_wheel_relations_the_planner_needs():
     # the pin can be removed downwards but not upwards (the wheel is over it)
     assert m.collides_along("pin_1", "wheel", (0, 0, 1))
     assert not m.collides_along("pin_1", "base_disk", (0, 0, -1))
+
+
+def _dense_strict_crossings(p, q, tris, eps):
+    """Every segment against every triangle, as the crossing test was written before
+    its broad phase (issue 21)."""
+    n = g.face_normals(tris)
+    off = np.einsum("ij,ij->i", n, tris[:, 0])
+    dp, dq = p @ n.T - off, q @ n.T - off
+    k, m = np.nonzero(((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps)))
+    if len(k) == 0:
+        return False
+    x = p[k] + (dp[k, m] / (dp[k, m] - dq[k, m]))[:, None] * (q[k] - p[k]) - tris[m, 0]
+    e1, e2 = tris[m, 1] - tris[m, 0], tris[m, 2] - tris[m, 0]
+    d00, d01, d11 = (e1 * e1).sum(1), (e1 * e2).sum(1), (e2 * e2).sum(1)
+    d20, d21 = (x * e1).sum(1), (x * e2).sum(1)
+    den = d00 * d11 - d01 * d01
+    v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
+    margin = eps / np.sqrt(np.maximum(d00, d11))
+    return bool(np.any((v > margin) & (w > margin) & (v + w < 1 - margin)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_crossing_tests_broad_phase_drops_no_crossing(seed):
+    """Segments paired only with the triangles whose boxes meet theirs say what every
+    segment against every triangle says (the strict test behind the penetration check)."""
+    rng = np.random.default_rng(seed)
+    tris = rng.uniform(0, 10, (40, 3, 3))
+    p = rng.uniform(0, 10, (30, 3))
+    q = p + rng.normal(0, rng.choice([0.3, 3.0]), (30, 3))
+    assert g._strict_crossings(p, q, tris, 1e-6) == _dense_strict_crossings(p, q, tris, 1e-6)
+
+
+def test_what_is_derived_from_a_mesh_is_kept_for_those_arrays_and_read_only():
+    v, f = solid({"box": [2, 3, 4]})
+    edges = g.mesh_edges(f)
+    assert g.mesh_edges(f) is edges and not edges.flags.writeable
+    other = g.mesh_edges(f.copy())             # equal arrays that are not the same: worked out again
+    assert other is not edges and np.array_equal(other, edges)
+    assert g.shrink(v, f, 0.1) is g.shrink(v, f, 0.1) and g.shrink(v, f, 0.2) is not g.shrink(v, f, 0.1)

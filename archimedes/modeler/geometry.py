@@ -1,6 +1,9 @@
 """Pure geometric predicates over triangle meshes, in numpy (and manifold3d's booleans).
 
-Every function takes plain arrays and returns plain values; none keeps state. Meshes are
+Every function takes plain arrays and returns plain values; none keeps state, but for
+what is derived from a mesh alone (its edges, an eroded copy, its manifold3d solid),
+which a pair's queries along each direction would otherwise derive again: that is kept
+for the last meshes seen, by the arrays themselves (see :func:`_derived`). Meshes are
 given as ``vertices : (n, 3) float`` and ``faces : (m, 3) int`` with outward-facing,
 counter-clockwise triangles (the convention of manifold3d and trimesh). Lengths are mm.
 
@@ -28,6 +31,35 @@ from ..transforms import basis, cross
 from .heightfield import swept_clear
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
+_DERIVED = 64     # meshes whose derived data is kept, per function
+
+
+def _derived(fn):
+    """``fn`` of mesh arrays (and plain values), answered once for the same arrays: the
+    key is the arrays' identity, each kept with its answer so that it cannot be reused
+    for another array, and answers that are arrays are made read-only. The modeler's
+    meshes are never changed in place."""
+    from collections import OrderedDict
+    from functools import wraps
+
+    cache: OrderedDict = OrderedDict()
+
+    @wraps(fn)
+    def wrapper(*args):
+        key = tuple(id(a) if isinstance(a, np.ndarray) else a for a in args)
+        hit = cache.get(key)
+        if hit is not None and all(x is y for x, y in zip(hit[0], args)):
+            cache.move_to_end(key)
+            return hit[1]
+        out = fn(*args)
+        if isinstance(out, np.ndarray):
+            out.flags.writeable = False
+        cache[key] = (args, out)
+        if len(cache) > _DERIVED:
+            cache.popitem(last=False)
+        return out
+
+    return wrapper
 
 
 def unit(v) -> np.ndarray:
@@ -71,6 +103,7 @@ def face_areas(tris: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]), axis=1)
 
 
+@_derived
 def mesh_edges(faces: np.ndarray) -> np.ndarray:
     """Unique undirected edges ``(e, 2)`` of a triangle mesh, sorted."""
     f = np.asarray(faces)
@@ -79,6 +112,7 @@ def mesh_edges(faces: np.ndarray) -> np.ndarray:
     return np.unique(e, axis=0)
 
 
+@_derived
 def feature_edges(vertices: np.ndarray, faces: np.ndarray, cos_flat: float = 1 - 1e-9) -> np.ndarray:
     """Edges ``(e, 2)`` between faces that are not coplanar (drops triangulation diagonals)."""
     f = np.asarray(faces)
@@ -215,17 +249,20 @@ def _strict_crossings(seg_a: np.ndarray, seg_b: np.ndarray, tris: np.ndarray, ep
     offsets = np.einsum("ij,ij->i", normals, tris[:, 0])
     e1 = tris[:, 1] - tris[:, 0]
     e2 = tris[:, 2] - tris[:, 0]
-    step = max(1, _CHUNK // max(1, len(tris)))
-    for start in range(0, len(seg_a), step):
-        p, q = seg_a[start:start + step], seg_b[start:start + step]
-        dp = p @ normals.T - offsets          # (k, m)
-        dq = q @ normals.T - offsets
+    # a segment crosses a triangle only where their boxes meet: pair those (a grid hash)
+    pair_k, pair_m = box_pairs(np.minimum(seg_a, seg_b), np.maximum(seg_a, seg_b), tris.min(axis=1),
+                               tris.max(axis=1), eps)
+    for start in range(0, len(pair_k), _CHUNK):
+        k, m = pair_k[start:start + _CHUNK], pair_m[start:start + _CHUNK]
+        p, q = seg_a[k], seg_b[k]
+        dp = np.einsum("ij,ij->i", p, normals[m]) - offsets[m]
+        dq = np.einsum("ij,ij->i", q, normals[m]) - offsets[m]
         cross = ((dp > eps) & (dq < -eps)) | ((dp < -eps) & (dq > eps))
         if not cross.any():
             continue
-        k, m = np.nonzero(cross)
-        s = dp[k, m] / (dp[k, m] - dq[k, m])
-        x = p[k] + s[:, None] * (q[k] - p[k]) - tris[m, 0]
+        k, m, p, q, dp, dq = k[cross], m[cross], p[cross], q[cross], dp[cross], dq[cross]
+        s = dp / (dp - dq)
+        x = p + s[:, None] * (q - p) - tris[m, 0]
         # barycentric coordinates of x in triangle m
         d00 = np.einsum("ij,ij->i", e1[m], e1[m])
         d01 = np.einsum("ij,ij->i", e1[m], e2[m])
@@ -241,6 +278,11 @@ def _strict_crossings(seg_a: np.ndarray, seg_b: np.ndarray, tris: np.ndarray, ep
         if np.any(good & (v > margin) & (w > margin) & (v + w < 1 - margin)):
             return True
     return False
+
+
+@_derived
+def _solid(vertices, faces) -> "_Solid":
+    return _Solid(vertices, faces)
 
 
 class _Solid:
@@ -294,7 +336,8 @@ def penetrates(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray,
     one (see :func:`_inner_samples`) lies inside the other.
     """
     eps = tol.contact * 1e-3 if eps is None else eps
-    return _penetrates(_Solid(va, fa), _Solid(vb, fb), np.zeros(3), eps)
+    return _penetrates(_solid(np.asarray(va, float), np.asarray(fa)), _solid(np.asarray(vb, float), np.asarray(fb)),
+                       np.zeros(3), eps)
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -314,6 +357,7 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.divide(out, length, out=np.zeros_like(out), where=length > 1e-15)
 
 
+@_derived
 def shrink(vertices: np.ndarray, faces: np.ndarray, depth: float) -> np.ndarray:
     """Vertices moved ``depth`` inwards along their normals: a slightly eroded solid.
 
@@ -380,7 +424,7 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
         return float("inf")
     # Penetration can only start at a candidate time, and its status is constant between
     # consecutive candidates: probe just past each one, in order.
-    solid_a, solid_b = _Solid(va_in, fa), _Solid(vb, fb)
+    solid_a, solid_b = _solid(va_in, fa), _solid(vb, fb)
     man_a, man_b = _manifold(va_in, fa), _manifold(vb, fb)
     eps = contact * 1e-3
     nxt = np.append(times[1:], np.inf)
@@ -443,6 +487,7 @@ def overlap_depth(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     return hi
 
 
+@_derived
 def _manifold(vertices, faces) -> mf.Manifold | None:
     """The mesh as a manifold3d solid, or ``None`` if manifold3d does not take it."""
     try:
