@@ -31,14 +31,16 @@ from ..transforms import basis, cross
 from .heightfield import swept_clear
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
-_DERIVED = 64     # meshes whose derived data is kept, per function
+_DERIVED = 16     # meshes whose derived data is kept, per function (a pair's, and then some)
 
 
 def _derived(fn):
     """``fn`` of mesh arrays (and plain values), answered once for the same arrays: the
     key is the arrays' identity, each kept with its answer so that it cannot be reused
     for another array, and answers that are arrays are made read-only. The modeler's
-    meshes are never changed in place."""
+    meshes are never changed in place. Only what is asked of the same meshes again is
+    worth it: a bisection over depths, or meshes made for one query, go to the function
+    itself."""
     from collections import OrderedDict
     from functools import wraps
 
@@ -357,7 +359,6 @@ def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.divide(out, length, out=np.zeros_like(out), where=length > 1e-15)
 
 
-@_derived
 def shrink(vertices: np.ndarray, faces: np.ndarray, depth: float) -> np.ndarray:
     """Vertices moved ``depth`` inwards along their normals: a slightly eroded solid.
 
@@ -414,7 +415,7 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
 
     # Erode A by half the contact tolerance: touching and sliding contacts become gaps,
     # so only motions that really cut into B produce contact events.
-    va_in = shrink(va, fa, 0.5 * contact)
+    va_in = _eroded(va, fa, 0.5 * contact)
     times = _contact_events(va_in, fa, vb, fb, d, -contact)
     # Cluster candidate times on a grid of contact/10, so that every probe below goes
     # deeper than the strict tests' epsilon.
@@ -425,7 +426,7 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     # Penetration can only start at a candidate time, and its status is constant between
     # consecutive candidates: probe just past each one, in order.
     solid_a, solid_b = _solid(va_in, fa), _solid(vb, fb)
-    man_a, man_b = _manifold(va_in, fa), _manifold(vb, fb)
+    man_a, man_b = _manifold_of(va_in, fa), _manifold_of(vb, fb)
     eps = contact * 1e-3
     nxt = np.append(times[1:], np.inf)
     for t0, t1 in zip(times, nxt):
@@ -455,7 +456,7 @@ def free_within(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, 
     d = unit(direction)
     t = limit - 2 * (0.1 * contact)
     if t > 0:
-        man_a, man_b = _manifold(shrink(va, fa, 0.5 * contact), fa), _manifold(vb, fb)
+        man_a, man_b = _manifold_of(_eroded(va, fa, 0.5 * contact), fa), _manifold_of(vb, fb)
         if man_a is not None and man_b is not None:
             common = man_a.translate(tuple(float(x) for x in t * d)) ^ man_b
             if not common.is_empty() and common.volume() > CLEAR_OVERLAP:
@@ -487,13 +488,17 @@ def overlap_depth(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     return hi
 
 
-@_derived
 def _manifold(vertices, faces) -> mf.Manifold | None:
     """The mesh as a manifold3d solid, or ``None`` if manifold3d does not take it."""
     try:
         return arrays_to_manifold(vertices, faces)
     except ValueError:
         return None
+
+
+# the eroded copy and the solid of the meshes a pair's queries ask along every direction
+_eroded = _derived(shrink)
+_manifold_of = _derived(_manifold)
 
 
 def _overlaps(man_a, man_b, a: _Solid, b: _Solid, offset, eps: float) -> bool:
@@ -522,7 +527,7 @@ def collides(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, dir
     along_a, along_b = va @ d, vb @ d
     t_lo, t_hi = max(0.0, along_b.min() - along_a.max()), along_b.max() - along_a.min()
     if t_hi > t_lo:
-        man_a, man_b = _manifold(shrink(va, fa, 0.5 * contact), fa), _manifold(vb, fb)
+        man_a, man_b = _manifold_of(_eroded(va, fa, 0.5 * contact), fa), _manifold_of(vb, fb)
         if man_a is not None and man_b is not None:
             span = t_hi - t_lo
             probes = sorted({t_lo + f * span for f in (0.5, 0.25, 0.75)}
