@@ -52,15 +52,8 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
     for op in ops:
         if op["kind"] == "reorient":
             continue
-        if op["kind"] == "weld":
-            tools.append("welder")
-            continue
         name = op.get("orientation", orientation)
-        name = name if name in UPS else "+z"
-        key = (op["parts"][0], name)
-        if key not in memo:
-            memo[key] = tool_for(asm, op["parts"][0], params, UPS[name])
-        tools.append(memo[key])
+        tools.append("welder" if op["kind"] == "weld" else _tool_in(asm, op["parts"][0], name, params, memo))
     changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
     turns = sum(1 for op in ops if op["kind"] == "reorient")
     inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
@@ -120,18 +113,16 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
             continue
         alike[asm.parts[item].signature] = alike.get(asm.parts[item].signature, 0) + 1
         if item not in memo:
-            tools = {name: tool_for(asm, item, params, up) for name, up in UPS.items()}
-            memo.update({(item, name): tool for name, tool in tools.items()})
-            memo[item] = tools["+z"] if len(set(tools.values())) == 1 else None
+            tools = {_tool_in(asm, item, name, params, memo) for name in UPS}
+            memo[item] = tools.pop() if len(tools) == 1 else None
         if memo[item] is not None:
             needed.add(memo[item])
-        staying.add(memo.get((item, standing), memo[item]))
+        staying.add(_tool_in(asm, item, standing, params, memo))
     for signature, k in alike.items():
         least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
     tool = now["tools"][-1] if now["tools"] else None
 
     def changes(tools: set) -> int:
-        tools.discard(None)
         return len(tools - {tool}) if tool is not None else max(0, len(tools) - 1)
 
     change = d["tool_change"] + w["weight_tool_change"]
@@ -140,7 +131,7 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     free_turn = len(grouped) == 1 and grouped[0]["kind"] != "reorient"
     if not free_turn and standing in UPS:
         staying_changes = changes(staying)
-        if after is not None and None not in staying:
+        if after is not None:
             staying_changes = max(staying_changes, tool_changes_along(
                 asm, after, remaining, standing, tool, staying, params, memo))
         turn = d["reorient"] + w["weight_reorientation"]
@@ -163,10 +154,7 @@ def tool_changes_along(asm, after: dict, remaining, standing: str, tool, tools: 
     is the best over the items to come."""
     key = ("chains", standing, id(after))
     if key not in memo or memo[key][0] is not after:
-        up = UPS[standing]
-        tool_of = {}
-        for x in after:
-            tool_of[x] = "welder" if x.startswith("weld:") else memo.get((x, standing)) or tool_for(asm, x, params, up)
+        tool_of = {x: _tool_in(asm, x, standing, params, memo) for x in after}
         best: dict[str, tuple[int, frozenset]] = {}
         for x in reversed(list(_topological(after))):
             options = [(0, frozenset((tool_of[x],)))]
@@ -182,6 +170,17 @@ def tool_changes_along(asm, after: dict, remaining, standing: str, tool, tools: 
         n += tool is not None and tool != tool_of[x]
         out = max(out, n + len(tools - used - {tool}))
     return out
+
+
+def _tool_in(asm, item: str, orientation: str, params: dict, memo: dict) -> str:
+    """The tool for ``item`` with the work standing ``orientation`` up (an unknown name:
+    upright), the welder for a weld, kept in ``memo`` by ``(item, orientation)``."""
+    if item.startswith("weld:"):
+        return "welder"
+    name = orientation if orientation in UPS else "+z"
+    if (item, name) not in memo:
+        memo[item, name] = tool_for(asm, item, params, UPS[name])
+    return memo[item, name]
 
 
 def _topological(after: dict):
