@@ -191,7 +191,7 @@ class Controller:
         best_steps: list = []       # those of the best plan, when it was not turned
         least = getattr(self.cost_fn, "least", None)     # a lower bound on a prefix's completions
         pruned = [0]                # prefixes cut because no completion could cost less
-        bounded: dict[tuple, float] = {}    # a state every way on from which was cut, at what bound
+        bounded: dict[tuple, float] = {}    # a state searched from, at the least bound
         judged_turns: dict[tuple, object] = {}     # (prefix, orientation) -> the rules' verdict
 
         def layers():
@@ -249,16 +249,21 @@ class Controller:
                 return False
             # branch and bound (the cost model's ``least``): a prefix that cannot end below
             # the best plan found is not extended (and not remembered as a dead end); nor
-            # is one that reaches, at no lower bound, a state whose every way on was cut
-            # (the same parts in, the same last operator and turns: the same costs to come)
+            # is one that reaches, at no lower bound, a state searched before (the same
+            # parts in, the same last operator and turns: the same costs to come, so the
+            # bounds differ by the costs so far): every way on from it was either tried,
+            # and no completion here can cost less than those did, or cut
             bound, bounded_key = None, None
-            if out.sequence is not None and least is not None and prefix:
+            if least is not None and prefix:
                 bound = least(list(ops), [x for x in self.items if x not in placed], orientation,
                               self._standing_on(fixtures, orientation, turns), successors)
-                last = ops[-1] if ops else {}
-                bounded_key = (key, last.get("kind"), tuple(last.get("parts", ())), last.get("direction"),
-                               last.get("orientation"), tuple(sorted({t[1] for t in turns})))
-                if bound is not None and (bound >= out.best_cost - 1e-9
+                # the costs to come depend on the last operator (the tool in hand, whether
+                # the next one joins it in a multi-operator), and on whether a turn came
+                # after it (then none does)
+                last = next((op for op in reversed(ops) if op["kind"] != "reorient"), {})
+                bounded_key = (key, ops[-1]["kind"] == "reorient", last.get("kind"), tuple(last.get("parts", ())),
+                               last.get("direction"), last.get("orientation"), tuple(sorted({t[1] for t in turns})))
+                if bound is not None and ((out.sequence is not None and bound >= out.best_cost - 1e-9)
                                           or bound >= bounded.get(bounded_key, np.inf) - 1e-9):
                     pruned[0] += 1
                     return False
@@ -307,7 +312,7 @@ class Controller:
                         ops.pop()
             if not found and pruned[0] == cut_before:
                 failed.add(key)
-            elif not found and bound is not None:
+            elif bound is not None:
                 bounded[bounded_key] = min(bound, bounded.get(bounded_key, np.inf))
             return found
 
