@@ -92,6 +92,19 @@ def test_pattern_wheel_needs_a_nest_plate_and_gets_one(wheel_plan, tmp_path, run
     assert "nest_plate.stl" in (tmp_path / "plan.yaml").read_text()
 
 
+def test_fixture_stl_files_are_the_bytes_trimesh_writes(wheel_plan):
+    """The fixtures' STL writer (numpy, so that planning never imports trimesh) writes
+    what trimesh's export does, a triangle with no area included (its normal is 0)."""
+    from archimedes.planner.fixtures import binary_stl
+
+    (nest,) = wheel_plan[1].fixtures
+    v = np.vstack([nest.vertices, [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]])
+    f = np.vstack([nest.faces, [[len(v) - 3, len(v) - 2, len(v) - 1]]])
+    assert binary_stl(v, f) == trimesh.Trimesh(v, f, process=False).export(file_type="stl")
+    back = trimesh.load_mesh(trimesh.util.wrap_as_stream(binary_stl(nest.vertices, nest.faces)), file_type="stl")
+    assert back.is_watertight and back.volume == pytest.approx(nest.volume_mm3, rel=1e-4)
+
+
 def test_fixtures_cost_more_than_reorderings(wheel_plan):
     _, result = wheel_plan
     cost = result.cost

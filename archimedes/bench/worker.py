@@ -114,7 +114,7 @@ def _import_all(case: dict) -> None:
     import importlib
 
     import jsonschema  # noqa: F401  (plans are checked against their schema)
-    import trimesh  # noqa: F401  (fixture STL files)
+    import trimesh  # noqa: F401  (the compiler reads the fixtures' STL files back)
 
     from ..expert.engine import load_rule_sets
 

@@ -70,9 +70,27 @@ class FixtureDesign:
         return arrays_to_manifold(self.vertices, self.faces)
 
     def stl_bytes(self) -> bytes:
-        import trimesh
+        return binary_stl(self.vertices, self.faces)
 
-        return trimesh.Trimesh(self.vertices, self.faces, process=False).export(file_type="stl")
+
+_STL_TRIANGLE = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attributes", "<u2")])
+
+
+def binary_stl(vertices, faces) -> bytes:
+    """A binary STL file of a triangle mesh: an empty 80-byte header, the count, and each
+    triangle's unit normal (0 where it has no area) and corners in float32. The normals
+    are worked out as trimesh's STL export works them out, so the bytes are the ones it
+    wrote (without importing trimesh, and scipy with it, to write a fixture)."""
+    tris = np.asarray(vertices, np.float64)[np.asarray(faces, np.int64)]
+    edges = tris[:, 1:] - tris[:, :2]
+    normal = np.cross(edges[:, 0], edges[:, 1])
+    length = np.sqrt(np.dot(normal * normal, [1.0, 1.0, 1.0]))
+    valid = length > 1e-13
+    normal[valid] *= (1.0 / length[valid]).reshape(-1, 1)
+    normal[~valid] = 0.0
+    out = np.zeros(len(tris), _STL_TRIANGLE)
+    out["normal"], out["vertices"] = normal, tris
+    return bytes(80) + np.uint32(len(tris)).astype("<u4").tobytes() + out.tobytes()
 
 
 def _to_frame(up) -> np.ndarray:
