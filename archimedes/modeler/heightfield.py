@@ -31,6 +31,13 @@ def frame_along(d) -> np.ndarray:
 MAX_CELLS = 4_000_000     # grid cells; a coarser pitch is used above it
 
 
+def _twice_area(tris: np.ndarray) -> np.ndarray:
+    """Twice each triangle's signed area across the grid (x, y): positive for a face of a
+    closed mesh that looks up (+z), negative for one that looks down."""
+    return ((tris[:, 1, 0] - tris[:, 0, 0]) * (tris[:, 2, 1] - tris[:, 0, 1])
+            - (tris[:, 2, 0] - tris[:, 0, 0]) * (tris[:, 1, 1] - tris[:, 0, 1]))
+
+
 def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int, int],
              upper: bool) -> np.ndarray:
     """The upper (``max z``) or lower (``min z``) envelope of the closed mesh ``tris :
@@ -43,9 +50,7 @@ def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int,
     row's centre line, then the pixels in the span, with z from the face's plane."""
     nx_, ny_ = shape
     out = np.full(nx_ * ny_, -np.inf if upper else np.inf)
-    p = tris[:, :, :2]
-    area2 = ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-             - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    area2 = _twice_area(tris)
     tris = tris[(area2 > 1e-12) if upper else (area2 < -1e-12)]     # faces looking up (down)
     if len(tris) == 0:
         return out.reshape(shape)
@@ -97,10 +102,18 @@ def bounding_envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: t
                       upper: bool) -> np.ndarray:
     """An upper (``upper``) or lower bound of the solid's envelope over each pixel's
     square ``[x0 + i h, x0 + (i + 1) h] x [y0 + j h, ...]``: the extreme z of every
-    triangle whose projected box touches the square. ``(nx, ny)``; ``-inf`` / ``inf``
-    where no triangle does."""
+    triangle facing up (``upper``; down for the lower bound), or seen edge-on, that
+    touches the square. ``(nx, ny)``; ``-inf`` / ``inf`` where no triangle does.
+
+    ``tris`` are a closed solid's outward triangles in a right-handed frame. Over any
+    point of the square the solid's top lies on a face facing up or edge-on, which
+    touches the square, so the faces facing the other way (about half) never raise the
+    bound, nor add a square of their own."""
     nx_, ny_ = shape
     out = np.full(nx_ * ny_, -np.inf if upper else np.inf)
+    area2 = _twice_area(tris)
+    keep = (area2 >= -1e-12) if upper else (area2 <= 1e-12)
+    tris, area2 = tris[keep], area2[keep]
     if len(tris) == 0:
         return out.reshape(shape)
     z = tris[:, :, 2].max(axis=1) if upper else tris[:, :, 2].min(axis=1)
@@ -111,7 +124,7 @@ def bounding_envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: t
     hi = np.minimum(hi, [nx_ - 1, ny_ - 1])
     ni, nj = hi[:, 0] - lo[:, 0] + 1, hi[:, 1] - lo[:, 1] + 1
     ok = (ni > 0) & (nj > 0)
-    z, p, lo, ni, nj = z[ok], p[ok], lo[ok], ni[ok], nj[ok]
+    z, p, lo, ni, nj, area2 = z[ok], p[ok], lo[ok], ni[ok], nj[ok], area2[ok]
     count = ni * nj
     reduce = np.maximum.at if upper else np.minimum.at
     corners = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float) * h
@@ -130,15 +143,14 @@ def bounding_envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: t
         # outside (the separating-axis test, the box test having been passed)
         t = p[sl][owner]
         sq = np.c_[x0 + i * h, y0 + j * h][:, None, :] + corners[None]          # (k, 4, 2)
-        area2 = ((t[:, 1, 0] - t[:, 0, 0]) * (t[:, 2, 1] - t[:, 0, 1])
-                 - (t[:, 2, 0] - t[:, 0, 0]) * (t[:, 1, 1] - t[:, 0, 1]))
-        sign = np.where(area2 >= 0, 1.0, -1.0)
+        twice = area2[sl][owner]
+        sign = np.where(twice >= 0, 1.0, -1.0)
+        degenerate = np.abs(twice) <= 1e-12          # a wall seen edge-on: keep its box
         meets = np.ones(len(i), bool)
         for e in range(3):
             a, b = t[:, e], t[:, (e + 1) % 3]
             side = ((b[:, None, 0] - a[:, None, 0]) * (sq[:, :, 1] - a[:, None, 1])
                     - (b[:, None, 1] - a[:, None, 1]) * (sq[:, :, 0] - a[:, None, 0])) * sign[:, None]
-            degenerate = np.abs(area2) <= 1e-12          # a wall seen edge-on: keep its box
             meets &= degenerate | (side.max(axis=1) >= -1e-9)
         reduce(out, (i * ny_ + j)[meets], z[sl][owner][meets])
     return out.reshape(shape)
