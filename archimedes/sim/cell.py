@@ -149,6 +149,7 @@ class Cell:
         self.up_now = comp.plan.steps[0].orientation.up if comp.plan.steps else (0.0, 0.0, 1.0)
         self.joints = tuple(self.robot.home)
         self.observers = []
+        self._frames: dict[str, tuple] = {}     # each part's body matrix and design frame, until the world changes
         p.resetSimulation(physicsClientId=self.cid)
         p.setGravity(0, 0, -G, physicsClientId=self.cid)
         p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.cid)
@@ -159,6 +160,8 @@ class Cell:
 
     # --- scene --------------------------------------------------------------------
     def _call(self, fn, *args, **kw):
+        if fn is not self.p.getBasePositionAndOrientation:
+            self._frames.clear()         # any other call may move a body (a step, a reset, a joint)
         return fn(*args, physicsClientId=self.cid, **kw)
 
     def _draw(self, fn, *args, **kw):
@@ -728,18 +731,27 @@ class Cell:
         return np.array(pos) / S, orn
 
     def _body_matrix(self, name) -> np.ndarray:
-        """4x4 of the part's body frame (centre of mass, design axes), mm."""
-        pos, orn = self.body_pose(name)
-        m = np.eye(4)
-        m[:3, :3] = _matrix(orn)
-        m[:3, 3] = pos
-        return m
+        """4x4 of the part's body frame (centre of mass, design axes), mm: a new array,
+        asked of the physics once until it changes (the fits and the friction ask for
+        every part's at every step)."""
+        return self._frames_of(name)[0].copy()
 
     def design_frame_of(self, name) -> np.ndarray:
-        """4x4 cell pose of the part's design frame, as the physics has it now."""
-        m = self._body_matrix(name)
-        m[:3, 3] -= m[:3, :3] @ self.parts[name].com
-        return m
+        """4x4 cell pose of the part's design frame, as the physics has it now (a new array)."""
+        return self._frames_of(name)[1].copy()
+
+    def _frames_of(self, name) -> tuple[np.ndarray, np.ndarray]:
+        """The part's body matrix and design frame, kept until the world changes."""
+        got = self._frames.get(name)
+        if got is None:
+            pos, orn = self.body_pose(name)
+            m = np.eye(4)
+            m[:3, :3] = _matrix(orn)
+            m[:3, 3] = pos
+            design = m.copy()
+            design[:3, 3] -= m[:3, :3] @ self.parts[name].com
+            got = self._frames[name] = (m, design)
+        return got
 
     # --- fits -----------------------------------------------------------------------
     def _check_engagement(self):
