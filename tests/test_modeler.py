@@ -308,3 +308,25 @@ def test_the_swept_height_fields_bound_the_solids_and_prove_only_free_motions():
                 proved += 1
                 assert g.free_distance(pa.design_vertices, pa.faces, pb.design_vertices, pb.faces, d) == math.inf
     assert proved >= 12        # 14 of the 16 motions the exact test finds free (none of a peg in its hole)
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "shaft_housing"])
+def test_planar_patches_skipped_as_facets_of_a_fit_are_those_the_fit_filter_drops(name):
+    """The contacts' shortcut (issue 21): the planar patches it does not work out, as
+    facets of a cylindrical fit, are exactly those the fit filter would have dropped."""
+    import archimedes.modeler.manifold_modeler as mm
+
+    asm = load_assembly(name)
+    m = ManifoldModeler(asm)
+    skipped = 0
+    for i, a in enumerate(asm.names):
+        for b in asm.names[i + 1:]:
+            va, fa = m._mesh(a)
+            vb, fb = m._mesh(b)
+            fits = mm._cylindrical_contacts(a, b, va, fa, vb, fb)
+            every = mm._planar_contacts(a, b, va, fa, vb, fb, m.gap)
+            short = mm._planar_contacts(a, b, va, fa, vb, fb, m.gap, fits)
+            assert [c for c in every if not any(mm._on_fit(c, f) for f in fits)] == \
+                [c for c in short if not any(mm._on_fit(c, f) for f in fits)], (a, b)
+            skipped += len(every) - len(short)
+    assert skipped > 0

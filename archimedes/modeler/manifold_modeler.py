@@ -356,7 +356,7 @@ class ManifoldModeler:
         if not _boxes_near(va, vb, max(self.gap, tol.fit_clearance) + tol.contact):
             return []
         fits = _cylindrical_contacts(a, b, va, fa, vb, fb)
-        planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb, self.gap)
+        planar = [c for c in _planar_contacts(a, b, va, fa, vb, fb, self.gap, fits)
                   if not any(_on_fit(c, f) for f in fits)]
         return planar + fits
 
@@ -379,6 +379,28 @@ def _on_fit(planar: Contact, fit: Contact) -> bool:
     rel = np.array(planar.point) - np.array(fit.point)
     radial = np.linalg.norm(rel - (rel @ axis) * axis)
     return abs(radial - fit.radius) <= tol.fit_clearance + tol.contact
+
+
+def _facets_on_fit(points: np.ndarray, n: np.ndarray, level: float, fits: list[Contact]) -> bool:
+    """Whether every planar patch found among faces with corners ``points``, in the plane
+    ``x . n = level``, would be :func:`_on_fit` one of ``fits`` (so it need not be
+    worked out): the plane lies along the fit's axis, and every point of the faces'
+    outline in it (where a patch's point is) is at the fit's radius, within the same
+    tolerance. The farthest such point from the axis is a corner; the nearest is no
+    nearer than the plane. A margin of 1e-6 mm leaves every doubtful case to the exact
+    test."""
+    inside = tol.fit_clearance + tol.contact - 1e-6
+    flat = points - np.outer(points @ n - level, n)          # the corners in that plane
+    for f in fits:
+        axis, c = np.array(f.axis), np.array(f.point)
+        if abs(n @ axis) > 1e-9:
+            continue
+        rel = flat - c
+        farthest = float(np.max(np.linalg.norm(rel - np.outer(rel @ axis, axis), axis=1)))
+        nearest = abs(level - float(c @ n))
+        if farthest <= f.radius + inside and nearest >= f.radius - inside:
+            return True
+    return False
 
 
 def _rounded(x: np.ndarray) -> np.ndarray:
@@ -408,9 +430,10 @@ def _boxes_near(va, vb, margin) -> bool:
     return bool(np.all(va.min(0) - margin <= vb.max(0)) and np.all(vb.min(0) - margin <= va.max(0)))
 
 
-def _planar_contacts(a, b, va, fa, vb, fb, gap: float) -> list[Contact]:
+def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ()) -> list[Contact]:
     """Opposed faces, coplanar or facing across a gap of at most ``gap``; the area is
-    the exact intersection of the two face sets."""
+    the exact intersection of the two face sets. Patches that would all be facets of one
+    of ``fits`` (:func:`_facets_on_fit`) are not worked out."""
     ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
     na, nb = g.face_normals(ta), g.face_normals(tb)
     da, db = np.einsum("ij,ij->i", na, ta[:, 0]), np.einsum("ij,ij->i", nb, tb[:, 0])
@@ -427,6 +450,8 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float) -> list[Contact]:
             across = -db - off * tol.contact                 # b's face beyond a's (a gap) or inside
             pb = sb & (across >= -1.5 * tol.contact) & (across <= gap + 1.5 * tol.contact)
             if not pb.any():
+                continue
+            if fits and _facets_on_fit(ta[pa].reshape(-1, 3), n, off * tol.contact, fits):
                 continue
             u, w = g.basis(n)
 
