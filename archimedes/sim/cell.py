@@ -626,7 +626,7 @@ class Cell:
                 f = self._fit_of[key] = next((f for f in self.fits if (f.peg, f.hole) == key), None)
             if f is None:
                 continue
-            axis = self.design_frame_of(key[1])[:3, :3] @ f.axis
+            axis = self._frames_of(key[1])[1][:3, :3] @ f.axis
             level = math.sqrt(max(0.0, 1.0 - float(axis[2]) ** 2))
             stuck = self.stiction.get(key)
             if level < 0.5 or held in key:
@@ -750,6 +750,7 @@ class Cell:
             m[:3, 3] = pos
             design = m.copy()
             design[:3, 3] -= m[:3, :3] @ self.parts[name].com
+            m.flags.writeable = design.flags.writeable = False      # shared: read them, copy to change
             got = self._frames[name] = (m, design)
         return got
 
@@ -783,9 +784,9 @@ class Cell:
         its other part: ``(axis, rel, axial, shift, frame)``, the axis in the cell on
         the other part, the fit point's offset on ``name`` from the other's, its
         component along the axis, the peg's shift along it from its design place, and
-        ``name``'s design frame."""
+        ``name``'s design frame (the one kept until the world changes: read only)."""
         other = f.hole if name == f.peg else f.peg
-        mo, mm_ = self.design_frame_of(other), self.design_frame_of(name)
+        mo, mm_ = self._frames_of(other)[1], self._frames_of(name)[1]
         axis = mo[:3, :3] @ f.axis
         rel = apply(mm_, f.point[None])[0] - apply(mo, f.point[None])[0]
         axial = float(rel @ axis)
@@ -794,7 +795,7 @@ class Cell:
     def _at_station(self, name) -> bool:
         if self.held and self.held[0] == name:
             return False
-        m = self.design_frame_of(name)
+        m = self._frames_of(name)[1]
         return bool(np.linalg.norm(m[:3, 3] - self.parts[name].tray[:3, 3]) > 5.0)
 
     def _engage(self, f: Fit, moving: str, other: str, offset: np.ndarray, tilt: float, axial: float,
