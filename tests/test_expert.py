@@ -191,6 +191,57 @@ def test_the_search_judgement_of_a_sequence_is_its_evaluation(wheel, order):
     assert {"multi-insert", "multi-onsert"} <= {o["kind"] for o in judged.operators}
 
 
+@pytest.mark.parametrize("back_to", [3, 4, 7])
+def test_backing_up_past_a_grouped_step_declares_the_earlier_layers_again(wheel, back_to):
+    """The operators' grouping modifies the Operator of the pin placed before when the
+    next identical pin's layer goes in. A step engine that backs up past that layer
+    declares the earlier one again (issue 21: without it, the search's judgement of the
+    wheel's plan had three of its pins in no step): after judging the whole sequence,
+    a step judged at a shorter prefix and the sequence judged again, the engine says
+    what evaluating the sequence says, fact for fact."""
+    ev = evaluator(wheel, disabled=NO_TABLE)
+    steps = []
+    for k, item in enumerate(GOOD):
+        steps.append(ev.check_step(GOOD[:k], item, "+z", [s.concluded for s in steps]))
+    ev.check_step(GOOD[:back_to], "wheel", "+z", [s.concluded for s in steps[:back_to]])
+    judged = ev.conclude(GOOD, "+z", steps)
+    evaluated = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
+    assert judged.explain(facts=True) == evaluated.explain(facts=True)
+    assert judged.operators == evaluated.operators
+    assert [o["parts"] for o in judged.operators if o["kind"] == "multi-insert"] == [tuple(PINS)]
+
+
+FORGETFUL = """
+from archimedes.expert import RuleSet
+from archimedes.experta_compat import AS, MATCH, TEST, Rule
+from archimedes.knowledge_base.facts import Chosen, State
+
+
+class Forgetful(RuleSet):
+    @Rule(State(step=MATCH.s), AS.c << Chosen(step=MATCH.t), TEST(lambda s, t: t == s - 1))
+    def forgetful_step_before(self, c):
+        \"\"\"A step forgets that the step before it chose an operator.\"\"\"
+        self.retract(c)
+"""
+
+
+def test_a_step_whose_rules_retract_an_earlier_steps_fact_leaves_that_step_to_be_declared_again(
+        wheel, tmp_path):
+    """A rule judging a step may retract a fact of an earlier step's layer: the step
+    says so (the search then evaluates its plan afresh), and the next step judged after
+    that prefix finds the layer as a fresh engine would."""
+    (tmp_path / "forgetful.py").write_text(FORGETFUL)
+    ev = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path])
+    first = ev.check_step([], GOOD[0])
+    second = ev.check_step(GOOD[:1], GOOD[1], "+z", [first.concluded])
+    assert second.disturbs and not first.disturbs
+    assert any(f.rule == "forgetful_step_before" for f in second.firings)
+    again = ev.check_step(GOOD[:1], GOOD[1], "+z", [first.concluded])
+    fresh = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path]).check_step(GOOD[:1], GOOD[1], "+z",
+                                                                                 [first.concluded])
+    assert again == fresh == second
+
+
 def test_retractions_matched_together_judge_as_one_at_a_time(wheel, monkeypatch):
     """A prefix engine backs up by retracting the facts past the common prefix and
     leaves their matching to the next declaration (issue 21): every step judged while

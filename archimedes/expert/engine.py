@@ -65,7 +65,14 @@ class BaseEngine(KnowledgeEngine):
         self.params = params
         self.firings: list[Firing] = []
         self._current: Firing | None = None
+        self.retracted: list | None = None      # while a list: the ids of the facts retracted
         super().__init__()
+
+    def retract(self, idx_or_declared_fact):
+        if self.retracted is not None:
+            fact = idx_or_declared_fact
+            self.retracted.append(fact if isinstance(fact, int) else fact.get("__factid__"))
+        return super().retract(idx_or_declared_fact)
 
     # experta builds its Rete network from get_rules(): disabled rules never enter it
     def get_rules(self):

@@ -10,6 +10,8 @@ orientation is the design-frame direction that points up in the world: ``+z``
 
 from __future__ import annotations
 
+import bisect
+
 import copy
 from dataclasses import dataclass, field, replace
 
@@ -50,6 +52,9 @@ class StepResult:
     firings: list[Firing] = field(default_factory=list)
     # what the rules declared judging a feasible step: the step's layer, once it is taken
     concluded: tuple = field(default=(), compare=False, repr=False)
+    # the rules retracted a fact of an earlier step judging it: its layer is not all of
+    # what the step did (a search's plan with such a step is evaluated afresh)
+    disturbs: bool = field(default=False, compare=False, repr=False)
 
     @property
     def feasible(self) -> bool:
@@ -195,8 +200,9 @@ class Evaluator:
         step = len(prefix)
         facts, _ = self.state.step(step, item, list(prefix), welded, up, orientation, table)
         engine.declare(*facts)
-        engine.run()
+        prefixed.run()
         result = self._collect(engine, step, item, list(engine.firings), since=prefixed.marks[-1])
+        result.disturbs = prefixed.pending is not None
         if result.feasible:         # a step that can be taken: its layer
             result.concluded = _concluded(engine, prefixed.marks[-1], facts)
         return result
@@ -211,8 +217,10 @@ class Evaluator:
         engine = prefixed.set_prefix(prefix, self._layers(prefix, concluded))
         step = len(prefix)
         engine.declare(*self.state.turn(step, list(prefix), up, orientation))
-        engine.run()
-        return self._collect(engine, step, "turn", list(engine.firings), since=prefixed.marks[-1])
+        prefixed.run()
+        result = self._collect(engine, step, "turn", list(engine.firings), since=prefixed.marks[-1])
+        result.disturbs = prefixed.pending is not None
+        return result
 
     @staticmethod
     def _layers(prefix, concluded) -> list[tuple]:
@@ -280,18 +288,48 @@ class Evaluator:
         return StepResult(step, item, op, infeasible, reorders, list(firings))
 
 class _PrefixEngine:
-    """An engine holding the static facts and a prefix's facts, one layer an item."""
+    """An engine holding the static facts and a prefix's facts, one layer an item.
+
+    Backtracking retracts the layers past the prefix kept. A rule that retracts (or
+    modifies) a fact of an earlier layer, as the operators' grouping does when the next
+    identical part is placed, makes that earlier layer depend on the later one: when the
+    later layer goes, the earlier one is declared again too, so that the engine holds
+    exactly what declaring the kept prefix afresh would give."""
 
     def __init__(self, key, engine, static_facts):
         self.key, self.engine = key, engine          # a reset engine (Evaluator._engine)
-        for f in static_facts:
+        self.static = tuple(static_facts)
+        for f in self.static:
             engine.declare(f)
-        engine.run()
+        self._start()
+
+    def _start(self) -> None:
+        """Run the rules on the static facts: no layer yet."""
+        self.engine.run()
         self.items: list[tuple[str, tuple]] = []      # (item, what judging its step concluded) a layer
-        self.marks = [self._top()]       # marks[i]: the first fact id past layer i
+        self.marks = [self._top()]       # marks[i]: the first fact id of layer i (marks[-1]: past the last)
+        self.low: list[int | None] = []  # per layer: the earliest layer (-1: the static facts) it retracted from
+        self.pending: int | None = None  # the same, for the step judged since the last set_prefix
 
     def _top(self) -> int:
         return _next_id(self.engine)
+
+    def run(self) -> None:
+        """Run the rules on a step judged after the prefix (its facts go with the next
+        :meth:`set_prefix`), noting the earliest layer they retracted a fact of."""
+        self.pending = self._watched_run()
+
+    def _watched_run(self) -> int | None:
+        """Run the rules; the earliest layer (-1: the static facts) of the facts they
+        retracted that were declared before this run, or None."""
+        engine, start = self.engine, self.marks[-1]
+        engine.retracted = []
+        try:
+            engine.run()
+        finally:
+            gone, engine.retracted = engine.retracted, None
+        owners = [bisect.bisect_right(self.marks, fid) - 1 for fid in gone if fid is not None and fid < start]
+        return min(owners, default=None)
 
     def _retract_from(self, mark: int) -> None:
         newest = []
@@ -310,8 +348,23 @@ class _PrefixEngine:
         while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep][0] \
                 and concluded[keep] == self.items[keep][1]:
             keep += 1
+        # the layers that go (and the step judged last) may have retracted facts of
+        # earlier ones: those go too, and are declared again
+        while True:
+            touched = [x for x in (self.pending, *self.low[keep:]) if x is not None and x < keep]
+            if not touched:
+                break
+            keep = min(touched)
+            if keep < 0:                 # a static fact: start again from the static facts
+                self.engine.reset()
+                for f in self.static:
+                    self.engine.declare(f.copy())
+                self._start()
+                keep = 0
+                break
         self._retract_from(self.marks[keep])
-        del self.items[keep:], self.marks[keep + 1:]
+        del self.items[keep:], self.marks[keep + 1:], self.low[keep:]
+        self.pending = None
         engine = self.engine
         for step in range(keep, len(prefix)):
             x = prefix[step]
@@ -319,7 +372,7 @@ class _PrefixEngine:
             if x.startswith("weld:"):
                 layer.append(Welded(weld=x[5:]))
             engine.declare(*layer)
-            engine.run()
+            self.low.append(self._watched_run())
             self.items.append((x, concluded[step]))
             self.marks.append(self._top())
         engine.firings = []
