@@ -11,7 +11,6 @@ orientation is the design-frame direction that points up in the world: ``+z``
 from __future__ import annotations
 
 import bisect
-
 import copy
 from dataclasses import dataclass, field, replace
 
