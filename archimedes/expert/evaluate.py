@@ -174,7 +174,12 @@ class Evaluator:
         steps in ``orientation`` (``steps``, in order, each :meth:`check_step`'s): the
         step engine takes each step's layer, as :meth:`evaluate` does, and the operators
         group. It says what :meth:`evaluate` would, without judging every step again
-        (a sequence turned between steps is evaluated anew)."""
+        (a sequence turned between steps is evaluated anew). A step whose rules
+        retracted an earlier step's fact (``disturbs``) left more than its layer replays:
+        then the sequence is evaluated anew too."""
+        if any(s.disturbs for s in steps):
+            self.retire()               # the evaluation takes a step-judging engine, reset
+            return self.evaluate(sequence, orientation)
         prefixed = self._prefix_engine(orientation)
         engine = prefixed.set_prefix(sequence, [s.concluded for s in steps])
         return _evaluation(engine, sequence, orientation, [replace(s) for s in steps])

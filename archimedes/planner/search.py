@@ -242,9 +242,7 @@ class Controller:
                 if out.best_cost is None or cost < out.best_cost - 1e-9:
                     out.sequence, out.best_cost = list(prefix), cost
                     out.turns = list(turns)
-                    # its judgements are its evaluation, unless it was turned or a step's
-                    # rules retracted an earlier step's fact (a layer does not replay that)
-                    best_steps[:] = [] if turns or any(r.disturbs for r in taken) else taken
+                    best_steps[:] = [] if turns else taken
                 return True
             key = (prefix[0] if prefix else None, placed, now)
             if key in failed:
