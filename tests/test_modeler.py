@@ -310,6 +310,81 @@ def test_the_swept_height_fields_bound_the_solids_and_prove_only_free_motions():
     assert proved >= 12        # 14 of the 16 motions the exact test finds free (none of a peg in its hole)
 
 
+def _pairwise_ray_hits(origins, direction, tris, eps=1e-9):
+    """Moller-Trumbore one ray and one triangle at a time, as the textbook writes it."""
+    d = np.broadcast_to(np.asarray(direction, float), origins.shape)
+    out = []
+    for k, (o, dk) in enumerate(zip(origins, d)):
+        for m, (a, b, c) in enumerate(tris):
+            e1, e2 = b - a, c - a
+            p = np.cross(dk, e2)
+            det = float(e1 @ p)
+            if abs(det) <= 1e-14:
+                continue
+            tv = o - a
+            u = float(tv @ p) / det
+            q = np.cross(tv, e1)
+            v = float(dk @ q) / det
+            if u >= -eps and v >= -eps and u + v <= 1 + eps:
+                out.append((k, m, float(e2 @ q) / det))
+    return out
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_the_ray_tests_matrix_products_are_moller_trumbore(seed):
+    """``ray_hits`` (issue 21: every ray against every triangle in matrix products) finds
+    the hits the textbook's test finds, one direction for all rays or one each, far from
+    the origin too, and rays through a mesh's shared edges and corners hit every face
+    that meets there."""
+    rng = np.random.default_rng(seed)
+    offset = rng.choice([0.0, 850.0])
+    tris = rng.uniform(0, 10, (25, 3, 3)) + offset
+    origins = rng.uniform(-2, 12, (30, 3)) + offset
+    each = rng.normal(size=(30, 3))
+    for direction in (each / np.linalg.norm(each, axis=1, keepdims=True), np.array([0.3, -0.2, 0.93])):
+        ray, tri, t = g.ray_hits(origins, direction, tris)
+        ref = _pairwise_ray_hits(origins, direction, tris)
+        got = {(int(k), int(m)): float(x) for k, m, x in zip(ray, tri, t)}
+        far = {(k, m) for k, m, _ in ref}
+        # a hit within 1e-9 of a triangle's edge may go either way by rounding
+        assert len(got.keys() ^ far) <= 1
+        for k, m, x in ref:
+            if (k, m) in got:
+                assert abs(got[k, m] - x) <= 1e-9 * (1 + abs(x))
+    v, f = solid({"box": [2, 3, 4]})
+    tris = g.triangles(v, f)
+    corner = v[np.argmin(v.sum(axis=1))]
+    origins = np.array([corner - [1.0, 1.0, 1.0], [0.0, 0.0, -5.0]])
+    ray, tri, t = g.ray_hits(origins, np.array([1.0, 1.0, 1.0]), tris)
+    assert {(int(k), int(m)) for k, m in zip(ray, tri)} == \
+        {(k, m) for k, m, _ in _pairwise_ray_hits(origins, np.array([1.0, 1.0, 1.0]), tris)}
+    at_corner = {int(m) for k, m, x in zip(ray, tri, t) if k == 0 and abs(x - 1.0) < 1e-9}
+    assert at_corner == {m for m, face in enumerate(f) if np.any(np.all(v[face] == corner, axis=1))}
+
+
+def test_a_window_of_the_envelope_is_the_whole_grid_there_to_the_bit():
+    """The sliding fit rasterises only the window over its mate (issue 21): a window of
+    the envelope's lattice holds, to the bit, what the whole grid holds there."""
+    from archimedes.modeler.heightfield import envelope, frame_along
+
+    asm = load_assembly("pattern_wheel")
+    for name in ("wheel", "pin_1"):
+        v, f = asm.parts[name].design_vertices, asm.parts[name].faces
+        p = v @ frame_along(np.array([0.0, 0.0, 1.0]))
+        lo = p[:, :2].min(0) - 0.37
+        h = 0.0731
+        shape = tuple(int(x) for x in np.ceil((p[:, :2].max(0) + 0.37 - lo) / h))
+        for upper in (True, False):
+            whole = envelope(p[f], lo[0], lo[1], h, shape, upper)
+            nx, ny = shape
+            for i0, j0, ni, nj in ((0, 0, nx // 2, ny // 3), (nx // 4, ny // 3, nx // 2, 9),
+                                   (nx - nx // 3, ny - ny // 4, nx // 3, ny // 4)):
+                part = envelope(p[f], lo[0], lo[1], h, (ni, nj), upper, start=(i0, j0))
+                assert np.array_equal(part, whole[i0:i0 + ni, j0:j0 + nj]), (name, upper, i0, j0)
+            assert np.isfinite(whole).sum() > 100
+
+
 @pytest.mark.parametrize("name", ["pattern_wheel", "shaft_housing"])
 def test_planar_patches_skipped_as_facets_of_a_fit_are_those_the_fit_filter_drops(name):
     """The contacts' shortcut (issue 21): the planar patches it does not work out, as

@@ -100,10 +100,17 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
     if np.any(np.maximum(lo, blo) > np.minimum(hi, bhi)):
         return None                                   # B is nowhere across A's shadow
     h = max(limits.pitch_mm, float(np.sqrt(np.prod(hi - lo) / MAX_CELLS)), s / 64)
-    shape = tuple(int(x) for x in np.ceil((hi - lo) / h))
+    shape = np.ceil((hi - lo) / h).astype(np.int64)
+    # only the window over B's shadow, widened by the largest shift (k h < s + h), is ever
+    # compared: a hub over a pin rasterises the pin's neighbourhood, not the whole hub
+    start = np.maximum(np.floor((blo - s - 2 * h - lo) / h).astype(np.int64), 0)
+    stop = np.minimum(np.ceil((bhi + s + 2 * h - lo) / h).astype(np.int64), shape)
+    if np.any(stop <= start):
+        return None
+    window = dict(start=tuple(int(x) for x in start), shape=tuple(int(x) for x in stop - start))
     ta, tb = triangles(pa, fa), triangles(pb, fb)
-    bottom_a = envelope(triangles(pa_in, fa), lo[0], lo[1], h, shape, upper=False)
-    top_b = envelope(tb, lo[0], lo[1], h, shape, upper=True)
+    bottom_a = envelope(triangles(pa_in, fa), lo[0], lo[1], h, upper=False, **window)
+    top_b = envelope(tb, lo[0], lo[1], h, upper=True, **window)
     if _shifted_exit(top_b, bottom_a, 0, 0) > gap:
         return None                                   # B lies above A somewhere: not removable
     k = int(np.ceil(s / h))

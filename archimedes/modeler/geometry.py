@@ -156,21 +156,27 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: 
     if len(origins) == 0 or len(tris) == 0:
         empty = np.zeros(0, int)
         return empty, empty, np.zeros(0)
+    # Moller-Trumbore's triple products, each split into a part of the ray and a part of
+    # the triangle, so that every ray meets every triangle in a matrix product:
+    # det = -d.n, u det = (o x d).e2 - d.(e2 x v0), v det = (d x o).e1 - d.(v0 x e1),
+    # t det = o.n - v0.n, with n = e1 x e2 and o, v0 taken from the triangles' centre
+    centre = 0.5 * (tris.min(axis=(0, 1)) + tris.max(axis=(0, 1)))
+    v0 = tris[:, 0] - centre
     e1 = tris[:, 1] - tris[:, 0]
     e2 = tris[:, 2] - tris[:, 0]
+    n = cross(e1, e2)
+    e2_v0, v0_e1, v0_n = cross(e2, v0).T, cross(v0, e1).T, np.einsum("ij,ij->i", v0, n)
+    e1, e2, n = e1.T, e2.T, n.T
     rays, tri_idx, ts = [], [], []
     step = max(1, _CHUNK // max(1, len(tris)))
     for start in range(0, len(origins), step):
-        o, dk = origins[start:start + step], d[start:start + step]
-        pvec = cross(dk[:, None, :], e2[None])                    # (k, m, 3)
-        det = np.einsum("mj,kmj->km", e1, pvec)
+        o, dk = origins[start:start + step] - centre, d[start:start + step]
+        det = -(dk @ n)
         ok = np.abs(det) > 1e-14
         inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-        tvec = o[:, None, :] - tris[None, :, 0]
-        u = np.einsum("kmj,kmj->km", tvec, pvec) * inv
-        qvec = cross(tvec, e1[None])
-        v = np.einsum("kj,kmj->km", dk, qvec) * inv
-        t = np.einsum("mj,kmj->km", e2, qvec) * inv
+        u = (cross(o, dk) @ e2 - dk @ e2_v0) * inv
+        v = (cross(dk, o) @ e1 - dk @ v0_e1) * inv
+        t = (o @ n - v0_n) * inv
         hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1 + eps)
         k, m = np.nonzero(hit)
         rays.append(k + start)

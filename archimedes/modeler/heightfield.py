@@ -39,16 +39,19 @@ def _twice_area(tris: np.ndarray) -> np.ndarray:
 
 
 def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int, int],
-             upper: bool) -> np.ndarray:
+             upper: bool, start: tuple[int, int] = (0, 0)) -> np.ndarray:
     """The upper (``max z``) or lower (``min z``) envelope of the closed mesh ``tris :
     (m, 3, 3)`` given in grid coordinates (x, y across, z along), sampled at the pixel
     centres ``(x0 + (i + 0.5) h, y0 + (j + 0.5) h)``; ``-inf`` / ``inf`` where the solid
-    does not cover a centre. ``(nx, ny)``.
+    does not cover a centre. ``(nx, ny)``: the pixels ``i0 <= i < i0 + nx``,
+    ``j0 <= j < j0 + ny`` of the lattice, ``start = (i0, j0)`` (a window of a larger
+    grid has the same centres, to the bit, as that grid has there).
 
     On a closed mesh the top of a line is on a face that looks up (the bottom on one that
     looks down), so only those are rasterised: row by row, each triangle's span on the
     row's centre line, then the pixels in the span, with z from the face's plane."""
     nx_, ny_ = shape
+    i0, j0 = start
     out = np.full(nx_ * ny_, -np.inf if upper else np.inf)
     area2 = _twice_area(tris)
     tris = tris[(area2 > 1e-12) if upper else (area2 < -1e-12)]     # faces looking up (down)
@@ -60,8 +63,8 @@ def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int,
     a, b = -n[:, 0] / n[:, 2], -n[:, 1] / n[:, 2]
     c = tris[:, 0, 2] - a * tris[:, 0, 0] - b * tris[:, 0, 1]
     y = tris[:, :, 1]
-    j_lo = np.maximum(np.ceil((y.min(axis=1) - y0) / h - 0.5), 0).astype(np.int64)
-    j_hi = np.minimum(np.floor((y.max(axis=1) - y0) / h - 0.5), ny_ - 1).astype(np.int64)
+    j_lo = np.maximum(np.ceil((y.min(axis=1) - y0) / h - 0.5), j0).astype(np.int64)
+    j_hi = np.minimum(np.floor((y.max(axis=1) - y0) / h - 0.5), j0 + ny_ - 1).astype(np.int64)
     rows = np.maximum(j_hi - j_lo + 1, 0)
     reduce = np.maximum.at if upper else np.minimum.at
     start = 0
@@ -87,14 +90,14 @@ def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int,
         spans = np.isfinite(xs).any(axis=1)
         xmin = np.where(spans, np.nanmin(np.where(spans[:, None], xs, 0.0), axis=1), 1.0)
         xmax = np.where(spans, np.nanmax(np.where(spans[:, None], xs, 0.0), axis=1), 0.0)
-        i_lo = np.maximum(np.ceil((xmin - x0) / h - 0.5), 0).astype(np.int64)
-        i_hi = np.minimum(np.floor((xmax - x0) / h - 0.5), nx_ - 1).astype(np.int64)
+        i_lo = np.maximum(np.ceil((xmin - x0) / h - 0.5), i0).astype(np.int64)
+        i_hi = np.minimum(np.floor((xmax - x0) / h - 0.5), i0 + nx_ - 1).astype(np.int64)
         width = np.maximum(i_hi - i_lo + 1, 0)
         row = np.repeat(np.arange(len(width)), width)
         i = i_lo[row] + np.arange(int(width.sum())) - np.repeat(np.cumsum(width) - width, width)
         f = owner[row]
         z = a[f] * (x0 + (i + 0.5) * h) + b[f] * yc[row] + c[f]
-        reduce(out, i * ny_ + j[row], z)
+        reduce(out, (i - i0) * ny_ + (j[row] - j0), z)
     return out.reshape(shape)
 
 
