@@ -272,6 +272,8 @@ def test_what_is_derived_from_a_mesh_is_kept_for_those_arrays_and_read_only():
     other = g.mesh_edges(f.copy())             # equal arrays that are not the same: worked out again
     assert other is not edges and np.array_equal(other, edges)
     assert g._eroded(v, f, 0.1) is g._eroded(v, f, 0.1) and g._eroded(v, f, 0.2) is not g._eroded(v, f, 0.1)
+    depth = [0.5 * x for x in (0.2, 0.2)]        # equal depths that are not the same float object
+    assert depth[0] is not depth[1] and g._eroded(v, f, depth[0]) is g._eroded(v, f, depth[1])
     assert np.array_equal(g._eroded(v, f, 0.1), g.shrink(v, f, 0.1))
     assert g.shrink(v, f, 0.1) is not g.shrink(v, f, 0.1)      # the function itself keeps nothing
 

@@ -50,7 +50,9 @@ def _derived(fn):
     def wrapper(*args):
         key = tuple(id(a) if isinstance(a, np.ndarray) else a for a in args)
         hit = cache.get(key)
-        if hit is not None and all(x is y for x, y in zip(hit[0], args)):
+        # the arrays the very ones (an id can be reused), the plain values equal (a depth
+        # worked out anew each call is another float object)
+        if hit is not None and all(x is y if isinstance(y, np.ndarray) else x == y for x, y in zip(hit[0], args)):
             cache.move_to_end(key)
             return hit[1]
         out = fn(*args)
