@@ -439,8 +439,18 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
     da, db = np.einsum("ij,ij->i", na, ta[:, 0]), np.einsum("ij,ij->i", nb, tb[:, 0])
     key_a = np.round(na, 4)
     out = []
-    for key in np.unique(key_a[np.linalg.norm(na, axis=1) > 0.5], axis=0):   # not degenerate faces
-        sa = np.all(key_a == key, axis=1)
+    keys, group = np.unique(key_a, axis=0, return_inverse=True)
+    group = group.ravel()
+    # only the normals some face of b opposes (a broad phase, by twice the margin of the
+    # test below) are looked at: a wheel's hundreds of facet normals face no other part
+    length = np.linalg.norm(keys, axis=1)
+    units = keys / np.where(length > 0.5, length, 1.0)[:, None]
+    step = max(1, (1 << 22) // max(1, len(nb)))
+    opposed = np.concatenate([(units[i:i + step] @ nb.T).min(axis=1, initial=np.inf) < -1 + 2e-6
+                              for i in range(0, len(units), step)] or [np.zeros(0, bool)])
+    for k in np.flatnonzero((length > 0.5) & opposed):                 # not degenerate faces
+        key = keys[k]
+        sa = group == k
         n = g.unit(key)
         sb = np.einsum("ij,j->i", nb, n) < -1 + 1e-6
         if not sb.any():
@@ -549,18 +559,39 @@ def _angular_cover(normals: np.ndarray, axis: np.ndarray) -> float:
 def _face_components(faces: np.ndarray, subset: np.ndarray, normals: np.ndarray,
                      cos_smooth: float = 0.8) -> list[np.ndarray]:
     """Smoothly connected groups of the faces in ``subset``: faces sharing a vertex whose
-    normals differ by less than ~37 degrees (a cylinder's facets, not its end faces)."""
-    import networkx as nx
-
-    gph = nx.Graph()
-    gph.add_nodes_from(subset.tolist())
-    by_vertex: dict[int, list[int]] = {}
-    for f in subset:
-        for v in faces[f]:
-            by_vertex.setdefault(int(v), []).append(int(f))
-    for fs in by_vertex.values():
-        for i, f in enumerate(fs):
-            for h in fs[i + 1:]:
-                if normals[f] @ normals[h] > cos_smooth:
-                    gph.add_edge(f, h)
-    return [np.array(sorted(c)) for c in sorted(nx.connected_components(gph), key=min)]
+    normals differ by less than ~37 degrees (a cylinder's facets, not its end faces).
+    Each group sorted, the groups by their first face."""
+    subset = np.asarray(subset, np.int64)
+    if len(subset) == 0:
+        return []
+    # every pair of the subset's faces at one vertex: the corners sorted by vertex, each
+    # corner paired with the ones up to a vertex's count after it
+    corner_v = np.asarray(faces)[subset].ravel()
+    corner_f = np.repeat(np.arange(len(subset)), 3)
+    order = np.argsort(corner_v, kind="stable")
+    corner_v, corner_f = corner_v[order], corner_f[order]
+    pairs = []
+    for shift in range(1, len(corner_v)):
+        same = corner_v[shift:] == corner_v[:-shift]
+        if not same.any():
+            break
+        pairs.append(np.c_[corner_f[:-shift][same], corner_f[shift:][same]])
+    pairs = np.concatenate(pairs) if pairs else np.zeros((0, 2), np.int64)
+    n = normals[subset]
+    pairs = pairs[np.einsum("ij,ij->i", n[pairs[:, 0]], n[pairs[:, 1]]) > cos_smooth]
+    # connected components: each face takes the least label along its pairs, then the
+    # label of its label, until nothing changes
+    label = np.arange(len(subset))
+    while True:
+        before = label.copy()
+        low = np.minimum(label[pairs[:, 0]], label[pairs[:, 1]])
+        np.minimum.at(label, pairs[:, 0], low)
+        np.minimum.at(label, pairs[:, 1], low)
+        label = label[label]
+        if np.array_equal(label, before):
+            break
+    roots, group = np.unique(label, return_inverse=True)
+    members = np.argsort(group.ravel(), kind="stable")
+    bounds = np.searchsorted(group.ravel()[members], np.arange(len(roots) + 1))
+    comps = [np.sort(subset[members[bounds[k]:bounds[k + 1]]]) for k in range(len(roots))]
+    return sorted(comps, key=lambda c: int(c[0]))
