@@ -407,3 +407,32 @@ def test_planar_patches_skipped_as_facets_of_a_fit_are_those_the_fit_filter_drop
                 [c for c in short if not any(mm._on_fit(c, f) for f in fits)], (a, b)
             skipped += len(every) - len(short)
     assert skipped > 0
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "automate_00255"])
+def test_smooth_face_groups_are_the_connected_components_of_smoothly_joined_faces(name):
+    """The contacts' face groups (issue 21: numpy label propagation) are the connected
+    components of the graph joining faces of the subset that share a vertex with normals
+    within the smoothness limit, each sorted and in order of their first face."""
+    import networkx as nx
+
+    import archimedes.modeler.manifold_modeler as mm
+
+    asm = load_assembly(name)
+    rng = np.random.default_rng(7)
+    for part in asm.names:
+        v, f = asm.parts[part].design_vertices, asm.parts[part].faces
+        normals = g.face_normals(g.triangles(v, f))
+        for fraction in (0.05, 0.4, 1.0):
+            subset = np.sort(rng.choice(len(f), max(1, int(fraction * len(f))), replace=False))
+            graph = nx.Graph()
+            graph.add_nodes_from(subset.tolist())
+            at = {}
+            for face in subset:
+                for vertex in f[face]:
+                    at.setdefault(int(vertex), []).append(int(face))
+            for faces in at.values():
+                graph.add_edges_from((a, b) for i, a in enumerate(faces) for b in faces[i + 1:]
+                                     if normals[a] @ normals[b] > 0.8)
+            want = [sorted(c) for c in sorted(nx.connected_components(graph), key=min)]
+            assert [c.tolist() for c in mm._face_components(f, subset, normals)] == want, (part, fraction)
