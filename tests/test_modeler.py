@@ -436,3 +436,23 @@ def test_smooth_face_groups_are_the_connected_components_of_smoothly_joined_face
                                      if normals[a] @ normals[b] > 0.8)
             want = [sorted(c) for c in sorted(nx.connected_components(graph), key=min)]
             assert [c.tolist() for c in mm._face_components(f, subset, normals)] == want, (part, fraction)
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "automate_00255"])
+def test_the_fits_wall_gaps_are_the_same_with_the_broad_phase_and_without(name, monkeypatch):
+    """A fit's clearance (issue 21): the rays from a part's walls tested against every
+    wall of its mate, and only against the walls their reach meets, give the same fits."""
+    import archimedes.modeler.fits as fits
+
+    asm = load_assembly(name)
+    down = (0.0, 0.0, -1.0)
+
+    def every_fit():
+        m = ManifoldModeler(asm)
+        return [m.fit(a, b, d) for a in asm.names for b in asm.names if a != b for d in ((0.0, 0.0, 1.0), down)]
+
+    monkeypatch.setattr(fits, "_ALL_PAIRS", 10**12)
+    every = every_fit()
+    monkeypatch.setattr(fits, "_ALL_PAIRS", 0)
+    assert every_fit() == every
+    assert sum(f is not None and f.clearance is not None for f in every) >= 2

@@ -37,7 +37,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .geometry import face_normals, ray_hits, shrink, triangles
+from ..boxes import box_pairs
+from .geometry import _pair_ray_t, face_normals, ray_hits, shrink, triangles
 from .heightfield import envelope, frame_along
 
 # barycentric weights of the sample points on a face: its centre, and towards each corner
@@ -68,6 +69,7 @@ class SlidingFit:
 
 
 MAX_CELLS = 4_000_000     # grid cells per envelope; a coarser pitch is used above it
+_ALL_PAIRS = 200_000      # wall rays times mate walls tested all against all; a broad phase above
 
 
 def _shifted_exit(top_b: np.ndarray, bottom_a: np.ndarray, di: int, dj: int) -> float:
@@ -168,7 +170,16 @@ def _wall_gap(ta, tb, z_lo, z_hi, reach, samples: int = 300) -> float | None:
     jdx = np.flatnonzero(near_b)
     if len(jdx) == 0:
         return None
-    ray, tri, t = ray_hits(origins, normals, tb[jdx])
+    if len(origins) * len(jdx) <= _ALL_PAIRS:
+        ray, tri, t = ray_hits(origins, normals, tb[jdx])
+    else:
+        # a finely tessellated mate: each ray, as its segment within reach, only against
+        # the walls its box meets (the same hits, in the same order of ray, then wall)
+        ends = np.stack([origins - reach * normals, origins + reach * normals])
+        ray, tri = box_pairs(ends.min(axis=0), ends.max(axis=0), tb[jdx].min(axis=1), tb[jdx].max(axis=1),
+                             1e-6 * (1.0 + reach))
+        hit, t = _pair_ray_t(origins[ray], normals[ray], tb[jdx][tri])
+        ray, tri, t = ray[hit], tri[hit], t[hit]
     facing = (np.abs(t) <= reach) & (np.einsum("ij,ij->i", normals[ray], nb[jdx][tri]) < -0.5)
     ray, t = ray[facing], t[facing]
     if len(t) == 0:
