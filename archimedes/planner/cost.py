@@ -105,19 +105,26 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     alike: dict[str, int] = {}
     needed, staying, least = set(), set(), now["total"]
     spots = {w.name: max(1, len(w.points)) for w in asm.welds}
+    # each part's signature, its tool whichever way (None: it differs) and its tool the
+    # way the work stands, kept by that standing (a key no part's name makes)
+    known = memo.setdefault(("parts to come", standing, None), {})
     for item in remaining:
         if item.startswith("weld:"):
             least += d["weld"] * spots.get(item[5:], 1)
             needed.add("welder")
             staying.add("welder")
             continue
-        alike[asm.parts[item].signature] = alike.get(asm.parts[item].signature, 0) + 1
-        if item not in memo:
-            tools = {_tool_in(asm, item, name, params, memo) for name in UPS}
-            memo[item] = tools.pop() if len(tools) == 1 else None
-        if memo[item] is not None:
-            needed.add(memo[item])
-        staying.add(_tool_in(asm, item, standing, params, memo))
+        info = known.get(item)
+        if info is None:
+            if item not in memo:
+                tools = {_tool_in(asm, item, name, params, memo) for name in UPS}
+                memo[item] = tools.pop() if len(tools) == 1 else None
+            info = known[item] = (asm.parts[item].signature, memo[item], _tool_in(asm, item, standing, params, memo))
+        signature, everywhere, here = info
+        alike[signature] = alike.get(signature, 0) + 1
+        if everywhere is not None:
+            needed.add(everywhere)
+        staying.add(here)
     for signature, k in alike.items():
         least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
     tool = now["tools"][-1] if now["tools"] else None
@@ -206,7 +213,7 @@ def estimate_ops(asm, steps: list[dict]) -> list[dict]:
             prev = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
             out[-1] = prev
         else:
-            out.append(dict(op))
+            out.append(op)                 # read, never changed, by the costs
     return out
 
 

@@ -113,15 +113,13 @@ def design_nest(asm, protruding: dict[str, float], up, table: float, name: str =
     to = _to_frame(up)
     back = np.linalg.inv(to)
     parts = {n: _apply(asm.parts[n].solid, to) for n in asm.names}
-    # the plate covers what rests on the table, with a wall beyond it
-    foot = mf.CrossSection()
-    for n, s in parts.items():
-        lo = s.bounding_box()[2]
-        if lo <= table + 0.05:
-            foot = foot + s.project()
+    # the plate covers what rests on the table, with a wall beyond it: the hull of their
+    # outlines at once (the same polygon as the hull of their union, which grew as the
+    # square of a long row's blocks: 7 s for the 500 of the multi family's 1000)
+    foot = [s.project() for s in parts.values() if s.bounding_box()[2] <= table + 0.05]
     deepest = max(protruding.values())
     thickness = deepest + MARGIN + FLOOR
-    outline = mf.CrossSection.hull(foot).offset(WALL, mf.JoinType.Round)
+    outline = mf.CrossSection.batch_hull(foot).offset(WALL, mf.JoinType.Round)
     plate = mf.Manifold.extrude(outline, thickness).translate((0, 0, table - thickness))
     pockets = {}
     for n, depth in sorted(protruding.items()):
