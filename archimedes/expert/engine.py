@@ -14,6 +14,7 @@ import importlib.util
 import sys
 import traceback
 from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
@@ -28,16 +29,36 @@ class RuleSet:
     ``<module>_<what>`` and give each a docstring that states its condition."""
 
 
-@dataclass
+@dataclass(eq=False)
 class Firing:
-    """One rule firing: the rule, its docstring's first line and the facts it matched."""
+    """One rule firing: the rule, its docstring's first line and the facts it matched
+    (``matched``, in the order they were declared), and what it declared (``effects``,
+    as :func:`describe` puts them; a rule may append a line of its own).
+
+    The matched facts are put in words only when asked for (``facts``, ``because``): a
+    search judges thousands of steps and explains a few. experta's facts never change
+    once declared (a modify is a new fact), so the words are those of the firing."""
 
     rule: str
     summary: str
     module: str
-    facts: list[str]                                   # as Name(key=value, ...)
-    because: list[str] = field(default_factory=list)   # the same facts in plain words
+    matched: tuple = ()
     effects: list[str] = field(default_factory=list)
+
+    @cached_property
+    def facts(self) -> list[str]:
+        """The matched facts as ``Name(key=value, ...)``."""
+        return [describe(f) for f in self.matched]
+
+    @cached_property
+    def because(self) -> list[str]:
+        """The same facts in plain words."""
+        return [sentence(f) for f in self.matched]
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Firing) and self.to_data() == other.to_data()
+
+    __hash__ = None        # mutable (its effects grow while it runs)
 
     def to_data(self) -> dict:
         return {"rule": self.rule, "module": self.module, "summary": self.summary,
@@ -119,8 +140,7 @@ class BaseEngine(KnowledgeEngine):
                                  f"'{rule}' fired {times:,} times: it feeds itself", _where_defined(activation))
             # experta keeps the matched facts in a set: list them in declaration order
             facts = sorted(activation.facts, key=lambda f: f.get("__factid__", 0))
-            self._current = Firing(fn.__name__, summary(fn), fn.__module__, [describe(f) for f in facts],
-                                   [sentence(f) for f in facts])
+            self._current = Firing(fn.__name__, summary(fn), fn.__module__, tuple(facts))
             self.firings.append(self._current)
             try:
                 activation.rule(self, **{k: v for k, v in activation.context.items() if not k.startswith("__")})
@@ -154,6 +174,7 @@ def _where_raised(exc: Exception, fn) -> str:
     return f"{source}:{frames[-1].lineno}" if frames else source
 
 
+@lru_cache(maxsize=None)
 def summary(fn) -> str:
     """The first sentence of a rule's docstring, on one line."""
     text = " ".join((fn.__doc__ or "").split("\n\n")[0].split())
