@@ -122,6 +122,53 @@ def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
     assert s["first_sequence"].index("weld:disk_weld") < s["first_sequence"].index("cog_1")
 
 
+def test_the_bound_kept_along_the_search_path_is_the_bound_worked_out_afresh():
+    """The bound tallies the cost so far one operator at a time along the search's path
+    (issue 21): walking a path forth and back, with turns, identical pins that group and
+    an operator replaced at the root, it is at every prefix, to the bit, what a fresh
+    memo works out from the whole prefix, and the plan so far is what plan_cost makes
+    of the operators as estimate_ops groups them."""
+    import random
+
+    from archimedes.planner.cost import estimate_ops, least_cost, plan_cost, so_far
+
+    asm = load_assembly("pattern_wheel")
+    params = load_params()
+    pins = [p for p in asm.names if p.startswith("pin_")]
+    kinds = {p: ("insert" if p in pins else "place") for p in asm.names}
+    pool = [{"kind": kinds[p], "parts": (p,), "signature": asm.parts[p].signature, "direction": (0.0, 0.0, -1.0),
+             "orientation": "+z"} for p in asm.names]
+    pool += [{"kind": "reorient", "parts": ("base_disk",), "orientation": up} for up in ("-z", "+x")]
+    pool += [{"kind": "weld", "parts": ("base_disk", "top_disk"), "surfaces": ("a", "b"), "orientation": "+z"}]
+    pin_ops = [op for op in pool if op["parts"][0] in pins]
+    rng = random.Random(3)
+    grouped = 0
+    for orientation in ("+z", "-z"):
+        memo, ops = {}, []
+        for _ in range(400):
+            move = rng.random()
+            if ops and move < 0.3:
+                ops.pop()
+            elif ops and move < 0.35:
+                ops[0] = dict(rng.choice(pool))                 # a new operator at the root
+            else:
+                ops.append(dict(rng.choice(pin_ops if rng.random() < 0.4 else pool)))
+            remaining = [p for p in asm.names if not any(p in op["parts"] for op in ops)]
+            kept = least_cost(asm, list(ops), remaining, orientation, (), params, memo)
+            assert kept == least_cost(asm, list(ops), remaining, orientation, (), params, {}), ops
+            # the plan so far, as plan_cost costs the operators estimate_ops groups
+            grouping = estimate_ops(asm, ops)
+            last = next((op for op in reversed(grouping) if op["kind"] != "reorient"), None)
+            tools = plan_cost(asm, grouping, orientation, (), params)["tools"]
+            assert so_far(asm, list(ops), orientation, (), params, memo) == (
+                plan_cost(asm, grouping, orientation, (), params)["total"], tools[-1] if tools else None,
+                last["signature"] if last and last["kind"].endswith(("insert", "onsert")) else None,
+                grouping[-1].get("orientation", orientation) if grouping else orientation,
+                len(grouping) == 1 and grouping[0]["kind"] != "reorient"), ops
+            grouped += len(estimate_ops(asm, ops)) < len(ops)
+    assert grouped > 100                                  # the paths had pins in a row
+
+
 @pytest.mark.parametrize("name", ["tall_stack", "bracket"])
 def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     """Branch and bound (issue 21): an exhaustive search finds the same cheapest plan

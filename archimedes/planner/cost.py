@@ -46,25 +46,80 @@ def plan_cost(asm, ops: list[dict], orientation: str, fixtures, params: dict, in
     ``(part, orientation)``, from one call to the next (the search costs every plan it
     finds and bounds every prefix)."""
     w = params["planner"]
-    d = params["durations"]
     memo = {} if memo is None else memo
-    tools = []
+    tools, tally = [], _EMPTY
     for op in ops:
-        if op["kind"] == "reorient":
-            continue
-        name = op.get("orientation", orientation)
-        tools.append("welder" if op["kind"] == "weld" else _tool_in(asm, op["parts"][0], name, params, memo))
-    changes = sum(1 for a, b in zip(tools, tools[1:]) if a != b)
-    turns = sum(1 for op in ops if op["kind"] == "reorient")
+        tally = _add(tally, op, asm, orientation, params, memo)
+        if op["kind"] != "reorient":
+            tools.append(tally[2])
+    seconds, changes, _, turns = tally
     inv = (0 if orientation == "+z" else 1) if inversions is None else inversions
-    makespan = sum(operator_seconds(op, params) for op in ops) + changes * d["tool_change"] + inv * d["invert"]
+    makespan, total = _totals(seconds, changes, turns, inv, len(fixtures), params)
     regrasps = 0      # the grasp planner chooses presentations that need none (compiler)
-    total = (makespan + w["weight_inversion"] * inv + w["weight_fixture"] * len(fixtures)
-             + w["weight_tool_change"] * changes + w["weight_regrasp"] * regrasps
-             + w["weight_reorientation"] * turns)
     return {"total": round(total, 3), "inversions": inv, "reorientations": turns, "fixtures": len(fixtures),
             "tool_changes": changes, "regrasps": regrasps, "makespan_s": round(makespan, 3),
             "tools": tools, "weights": dict(w)}
+
+
+# (seconds, tool changes, the last tool or None, turns) of no operator
+_EMPTY = (0, 0, None, 0)
+
+
+def _add(tally: tuple, op: dict, asm, orientation: str, params: dict, memo: dict) -> tuple:
+    """The tally of a plan's operators (see :data:`_EMPTY`) with ``op`` after them."""
+    seconds, changes, tool, turns = tally
+    seconds = seconds + operator_seconds(op, params)
+    if op["kind"] == "reorient":
+        return seconds, changes, tool, turns + 1
+    mine = "welder" if op["kind"] == "weld" else _tool_in(asm, op["parts"][0], op.get("orientation", orientation),
+                                                          params, memo)
+    return seconds, changes + (tool is not None and mine != tool), mine, turns
+
+
+def _totals(seconds, changes: int, turns: int, inv: int, fixtures: int, params: dict) -> tuple[float, float]:
+    """The makespan and the weighted total of a tally (the regrasps are none)."""
+    d, w = params["durations"], params["planner"]
+    makespan = seconds + changes * d["tool_change"] + inv * d["invert"]
+    total = (makespan + w["weight_inversion"] * inv + w["weight_fixture"] * fixtures
+             + w["weight_tool_change"] * changes + w["weight_regrasp"] * 0
+             + w["weight_reorientation"] * turns)
+    return makespan, total
+
+
+class _Prefixes:
+    """The tallies of the search's operator prefixes, grouped as :func:`estimate_ops`
+    groups them, kept along its path: ``states[i]`` is that of ``ops[:i + 1]``, the
+    groups before the last one tallied and the last one open (the next operator may
+    join it). The search only appends to its path and takes from its end, and never
+    changes an operator in place, so a prefix is known while its operators are the
+    same objects: each bound adds one operator's tally, not the whole plan's."""
+
+    def __init__(self):
+        self.ops: list[dict] = []
+        self.states: list[tuple] = []
+
+    def state(self, ops: list[dict], asm, orientation: str, params: dict, memo: dict) -> tuple:
+        """``(tally of the closed groups, the open group or None, groups, the last group
+        that is not a turn or None)`` of ``ops``."""
+        keep = 0
+        for mine, theirs in zip(self.ops, ops):
+            if mine is not theirs:
+                break
+            keep += 1
+        del self.ops[keep:], self.states[keep:]
+        state = self.states[-1] if self.states else (_EMPTY, None, 0, None)
+        for op in ops[keep:]:
+            closed, group, count, last = state
+            if group is not None and _joins(group, op):
+                group = dict(group, kind=f"multi-{op['kind']}", parts=tuple(group["parts"]) + tuple(op["parts"]))
+            else:
+                if group is not None:
+                    closed = _add(closed, group, asm, orientation, params, memo)
+                group, count = op, count + 1
+            state = (closed, group, count, group if group["kind"] != "reorient" else last)
+            self.ops.append(op)
+            self.states.append(state)
+        return state
 
 
 def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict,
@@ -95,15 +150,11 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     memo = {} if memo is None else memo
     if min(list(d.values()) + [v for k, v in w.items() if k.startswith("weight_")]) < 0:
         return None
-    grouped = estimate_ops(asm, ops)
-    now = plan_cost(asm, grouped, orientation, fixtures, params, memo=memo)
+    now_total, tool, in_hand, standing, free_turn = so_far(asm, ops, orientation, fixtures, params, memo)
     single = min(d["place"], d["insert"], d["onsert"])
     increment = min(d["multi-insert"], d["multi-onsert"])
-    last = next((op for op in reversed(grouped) if op["kind"] != "reorient"), None)
-    in_hand = last.get("signature") if last and last["kind"].endswith(("insert", "onsert")) else None
-    standing = next((op.get("orientation", orientation) for op in reversed(grouped)), orientation)
     alike: dict[str, int] = {}
-    needed, staying, least = set(), set(), now["total"]
+    needed, staying, least = set(), set(), now_total
     spots = {w.name: max(1, len(w.points)) for w in asm.welds}
     # each part's signature, its tool whichever way (None: it differs) and its tool the
     # way the work stands, kept by that standing (a key no part's name makes)
@@ -127,15 +178,12 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
         staying.add(here)
     for signature, k in alike.items():
         least += k * increment if signature and signature == in_hand else single + (k - 1) * increment
-    tool = now["tools"][-1] if now["tools"] else None
 
     def changes(tools: set) -> int:
         return len(tools - {tool}) if tool is not None else max(0, len(tools) - 1)
 
     change = d["tool_change"] + w["weight_tool_change"]
     least_changes = changes(needed) * change
-    # set down another way at no cost: only the base placed, never turned
-    free_turn = len(grouped) == 1 and grouped[0]["kind"] != "reorient"
     if not free_turn and standing in UPS:
         staying_changes = changes(staying)
         if after is not None:
@@ -145,6 +193,22 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
         least_changes = min(staying_changes * change, turn + least_changes)
     # (to the thousandth that totals are rounded to)
     return least + least_changes
+
+
+def so_far(asm, ops: list[dict], orientation: str, fixtures, params: dict, memo: dict) -> tuple:
+    """What the bound needs of the plan so far, ``ops`` grouped as :func:`estimate_ops`
+    groups them: its cost (:func:`plan_cost`'s total), the tool in hand (None: none
+    yet), the signature of the parts the last operator can go on with in a
+    multi-operator (None), the way up the work stands, and whether it may still be set
+    down another way at no cost (only the base placed, never turned). Tallied one
+    operator a bound along the search's path (:class:`_Prefixes`, kept in ``memo``)."""
+    path = memo.setdefault(("operator prefixes", orientation, None), _Prefixes())
+    closed, group, groups, last = path.state(ops, asm, orientation, params, memo)
+    now = closed if group is None else _add(closed, group, asm, orientation, params, memo)
+    total = _totals(now[0], now[1], now[3], 0 if orientation == "+z" else 1, len(fixtures), params)[1]
+    in_hand = last.get("signature") if last and last["kind"].endswith(("insert", "onsert")) else None
+    standing = group.get("orientation", orientation) if group is not None else orientation
+    return round(total, 3), now[2], in_hand, standing, groups == 1 and group["kind"] != "reorient"
 
 
 def tool_changes_along(asm, after: dict, remaining, standing: str, tool, tools: set, params: dict,
@@ -206,14 +270,18 @@ def estimate_ops(asm, steps: list[dict]) -> list[dict]:
     ranks candidates with this, and the final plan takes the rule engine's grouping."""
     out: list[dict] = []
     for op in steps:
-        prev = out[-1] if out else None
-        if (prev and op["kind"] in ("insert", "onsert") and prev["kind"].endswith(op["kind"])
-                and op.get("signature") and op.get("signature") == prev.get("signature")
-                and op.get("direction") == prev.get("direction")):
-            prev = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
-            out[-1] = prev
+        if out and _joins(out[-1], op):
+            prev = out[-1]
+            out[-1] = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
         else:
             out.append(op)                 # read, never changed, by the costs
     return out
+
+
+def _joins(prev: dict, op: dict) -> bool:
+    """Whether ``op`` joins the operator ``prev`` before it in a multi-operator."""
+    return bool(op["kind"] in ("insert", "onsert") and prev["kind"].endswith(op["kind"])
+                and op.get("signature") and op.get("signature") == prev.get("signature")
+                and op.get("direction") == prev.get("direction"))
 
 
