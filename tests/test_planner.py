@@ -501,3 +501,22 @@ def test_the_benchs_multi_family_plans_in_both_cells():
     arm = plan_for_cell(asm, workcell="ur5e_cell", discovery=False)
     assert arm.cost["reorientations"] == 0
     assert sorted(f.name for f in arm.fixtures) == ["cradle_block_0", "cradle_block_1"]
+
+
+def test_a_plan_checked_when_made_is_not_checked_again_unless_changed(tmp_path, monkeypatch):
+    """Writing the planner's plan does not check it against the schema a second time
+    (issue 21: seconds on 1000 parts), but a plan changed since its check is checked,
+    and refused, before anything is written."""
+    from archimedes.errors import InputError
+    from archimedes.planner import plan as plan_module
+
+    plan = plan_assembly(load_assembly("plug_socket"))
+    checks = []
+    real = plan_module.validate
+    monkeypatch.setattr(plan_module, "validate", lambda data, where="plan": checks.append(1) or real(data, where))
+    plan.to_file(tmp_path / "plan.yaml")
+    assert checks == [] and (tmp_path / "plan.yaml").is_file()
+    plan.cost["total"] = "cheap"                     # changed in place, past the check
+    with pytest.raises(InputError, match="cost/total"):
+        plan.to_file(tmp_path / "changed.yaml")
+    assert checks == [1] and not (tmp_path / "changed.yaml").exists()

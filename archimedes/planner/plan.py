@@ -269,7 +269,12 @@ class Plan:
                                                 for f in data["fixtures"]),
                    data["cost"], data.get("search", {}), tuple(data.get("explanation", ())))
         plan._check_itself(where)
+        object.__setattr__(plan, "_checked", plan._content())     # what passed the schema
         return plan
+
+    def _content(self) -> str:
+        """The plan's data as JSON text (what a check of it saw)."""
+        return json.dumps(self.to_data(), sort_keys=True)
 
     def _check_itself(self, where: str) -> None:
         """What a plan must be whatever its assembly: steps numbered in order, a
@@ -436,7 +441,11 @@ class Plan:
             fixtures.append(f)
         plan = replace(self, fixtures=tuple(fixtures))
         data = plan.to_data()
-        validate(data)
+        # checked when it was made, unchanged since (the planner's plans: the check of a
+        # 1000-part plan takes seconds), it is valid with its fixtures' file names (any
+        # string the schema takes)
+        if getattr(self, "_checked", None) != self._content():
+            validate(data)
         atomic_write(path, dump_data(data, path))
         return plan
 
