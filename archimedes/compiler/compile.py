@@ -148,7 +148,7 @@ class Compilation:
         """cell_from_design where part ``p`` is placed: on its subassembly's station."""
         sub = self.part_sub.get(p)
         station = self.station_of.get(sub, self.station)
-        if sub is None or np.allclose(station, self.station):
+        if sub is None or all(abs(a - b) <= 1e-8 + 1e-5 * abs(b) for a, b in zip(station, self.station)):
             return self.frame(self.up[p], station)
         return self.frame(self.up[p], station, tuple(q for q in self.asm.names if self.part_sub.get(q) == sub))
 

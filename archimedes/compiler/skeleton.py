@@ -20,6 +20,7 @@ folder; tuning one is editing its skeletons.
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from pathlib import Path
 
 from ..errors import InputError
@@ -108,10 +109,8 @@ class Target:
         A hook whose ``location`` takes ``joints`` is also given the robot's joints there
         (degrees, ``None`` out of reach), for a language that names the arm's
         configuration (RAPID's robconf)."""
-        import inspect
-
         fn = getattr(self.hook, "location", None)
-        extra = {"joints": joints} if fn and "joints" in inspect.signature(fn).parameters else {}
+        extra = {"joints": joints} if fn and _takes(fn, "joints") else {}
         if not tilt:
             return fn(x, y, z, yaw, **extra) if fn else {}
         try:
@@ -176,6 +175,14 @@ class Target:
                 text = text.encode("ascii", "backslashreplace").decode("ascii")
             for line in text.splitlines():
                 yield line.rstrip()
+
+
+@lru_cache(maxsize=None)
+def _takes(fn, name: str) -> bool:
+    """Whether the function ``fn`` has a parameter ``name``."""
+    import inspect
+
+    return name in inspect.signature(fn).parameters
 
 
 def _load_hook(target: str, path: Path):
