@@ -58,7 +58,7 @@ from experta import (  # noqa: E402,F401
 )
 
 from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
-from experta.matchers.rete.check import TypeCheck  # noqa: E402
+from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
 from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
 from experta.matchers.rete.token import Token  # noqa: E402
 
@@ -69,7 +69,7 @@ _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
-                                (FeatureTesterNode, ("_activate",)))}
+                                (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)))}
 
 
 def _route_by_type() -> None:
@@ -248,28 +248,77 @@ def _lean_tokens() -> None:
     def feature_activate(self, token):
         if len(token.data) != 1:
             raise ValueError("a feature test takes a token of one fact")
-        match = self.matcher(next(iter(token.data)))
-        if not match:
-            return False
-        if isinstance(match, collections.abc.Mapping):
-            context = token.context
-            for key, value in match.items():
-                if isinstance(key, tuple):  # negated condition
-                    if key[1] in context and context[key[1]] == value:
-                        return False
-                else:
-                    if context.get(key, value) != value:
-                        return False
-                    if (False, key) in context and context[(False, key)] == value:
-                        return False
-            token = _token(token.tag, token.data, {**context, **match})
-        for child in self.children:
+        fact = next(iter(token.data))
+        tests, children = _chain(self)
+        context = bound = token.context
+        for test in tests:
+            match = test(fact)
+            if not match:
+                return False
+            if isinstance(match, collections.abc.Mapping):
+                for key, value in match.items():
+                    if isinstance(key, tuple):  # negated condition
+                        if key[1] in bound and bound[key[1]] == value:
+                            return False
+                    else:
+                        if bound.get(key, value) != value:
+                            return False
+                        if (False, key) in bound and bound[(False, key)] == value:
+                            return False
+                bound = {**bound, **match}
+        if bound is not context:
+            token = _token(token.tag, token.data, bound)
+        for child in children:
             child.callback(token)
 
     _PATCHES[OneInputNode] = {"activate": lambda self, token: self._activate(token)}
     _PATCHES[TwoInputNode] = {"activate_left": lambda self, token: self._activate_left(token),
                               "activate_right": lambda self, token: self._activate_right(token)}
     _PATCHES[FeatureTesterNode] = {"_activate": feature_activate}
+
+
+def _chain(node) -> tuple[tuple, list]:
+    """The tests of ``node`` and of the feature tests below it that are each the only
+    child of the one above (a pattern's fields, one node a field), and the children of
+    the last: one activation runs them all, in order, as the nodes would one after
+    another. The network is not changed once built, so this is worked out once."""
+    chain = node.__dict__.get("_chain")
+    if chain is None:
+        tests, last = [node.matcher], node
+        while len(last.children) == 1 and type(last.children[0].node) is FeatureTesterNode:
+            last = last.children[0].node
+            tests.append(last.matcher)
+        chain = node.__dict__["_chain"] = (tuple(tests), last.children)
+    return chain
+
+
+def _feature_check() -> None:
+    """A field test without experta's per-call work: the field's path split once, and
+    no log line (experta's ``watchers.MATCH``) for each test."""
+    paths: dict = {}
+
+    def call(self, data, is_fact=True):
+        record = data
+        if is_fact:
+            what = self.what
+            if isinstance(what, str):
+                path = paths.get(what)
+                if path is None:
+                    path = paths[what] = () if what.startswith("__") or what.endswith("__") else tuple(
+                        int(p) if p.isnumeric() else p for p in what.split("__"))
+                try:
+                    for p in path:
+                        record = record[p]
+                except (IndexError, KeyError, TypeError):
+                    return False
+            else:
+                try:
+                    record = data[what]
+                except (IndexError, KeyError, TypeError):
+                    return False
+        return self.check(record, self.expected)
+
+    _PATCHES[FeatureCheck] = {"__call__": call}
 
 
 def use_fast_matcher(on: bool = True) -> None:
@@ -284,6 +333,7 @@ _route_by_type()
 _hashed_joins()
 _hashed_negations()
 _lean_tokens()
+_feature_check()
 use_fast_matcher()
 
 __all__ = [

@@ -82,6 +82,11 @@ class Joins(KnowledgeEngine):
     def flag_names_an_item(self, k):
         pass
 
+    @Rule(Item(k=2, v=MATCH.v, w=MATCH.v), Link(a=MATCH.v, b=~MATCH.v))
+    def constant_then_bindings(self, v):
+        """A chain of one pattern's field tests: a constant, a binding, the same binding
+        again (issue 21: one activation runs a chain)."""
+
 
 def _activations(ops, fast: bool) -> list:
     use_fast_matcher(fast)
@@ -95,7 +100,7 @@ def _activations(ops, fast: bool) -> list:
                 if ids:
                     engine.retract(ids[x % len(ids)])
             else:
-                fact = {"item": lambda: Item(k=x, v=y), "link": lambda: Link(a=x, b=y),
+                fact = {"item": lambda: Item(k=x, v=y, w=(x * y) % 5), "link": lambda: Link(a=x, b=y),
                         "flag": lambda: Flag(k=x, w=y)}[kind]()
                 engine.declare(fact)
             added, removed = engine.get_activations()
