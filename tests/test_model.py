@@ -270,3 +270,30 @@ def test_grasp_candidates_are_worked_out_once_per_side_and_tool_limits():
     narrow["gripper"]["max_width_mm"] = 1.0
     narrow["vacuum"]["min_flat_area_mm2"] = 1e9
     assert candidates(part, (0.0, 0.0, 1.0), narrow) == [] != candidates(part, (0.0, 0.0, 1.0), tools)
+
+
+def test_a_shape_spelt_as_one_built_before_is_not_built_again(monkeypatch):
+    """The loader builds each distinct shape once (issue 21: a 1000-part stack has seven),
+    and every part gets the mesh a build of its own would give, in arrays of its own."""
+    import archimedes.model.csg as csg
+    from archimedes.model.csg import manifold_to_arrays
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.yamlio import Where
+
+    spec = FAMILIES["stack"](30)
+    built = []
+    real = csg.build_shape
+    monkeypatch.setattr(csg, "build_shape", lambda s, w, depth=0: built.append(1) or real(s, w, depth))
+    asm = assembly_from_spec(spec, "stack_30")
+    distinct = {json.dumps(p["shape"], sort_keys=True) for p in spec["parts"]}
+    assert len(built) == len(distinct) < len(spec["parts"])
+    for p in spec["parts"]:
+        v, f = manifold_to_arrays(real(p["shape"], Where("spec")))
+        part = asm.parts[p["name"]]
+        assert np.array_equal(part.vertices, v) and np.array_equal(part.faces, f)
+    by_shape = {}
+    for p in spec["parts"]:
+        by_shape.setdefault(json.dumps(p["shape"], sort_keys=True), []).append(asm.parts[p["name"]])
+    first, second = next(same for same in by_shape.values() if len(same) > 1)[:2]
+    assert first.vertices is not second.vertices and np.array_equal(first.vertices, second.vertices)

@@ -22,6 +22,7 @@ The YAML format (README, "Input format") in brief::
 from __future__ import annotations
 
 import difflib
+import json
 from pathlib import Path
 
 import numpy as np
@@ -116,6 +117,7 @@ def _from_spec(data, path: Path) -> Assembly:
     parts: dict[str, Part] = {}
 
     specs = data.get("parts") or []
+    shapes: dict = {}        # the meshes of the shapes built so far, by their spec
     if not isinstance(specs, list):
         raise where.at(data, "parts").error("'parts' must be a list")
     if len(specs) > MAX_PARTS:
@@ -158,7 +160,7 @@ def _from_spec(data, path: Path) -> Assembly:
             continue
         if pname in parts:
             raise w.error("duplicate part name")
-        parts[pname] = _part_from_spec(pname, spec, w, path.parent, scale, warnings)
+        parts[pname] = _part_from_spec(pname, spec, w, path.parent, scale, warnings, shapes)
         _apply_labels(parts[pname], spec, w)
 
     if not parts:
@@ -196,7 +198,9 @@ def _list(data, key, where):
     return value
 
 
-def _part_from_spec(name: str, spec, w: Where, base: Path, scale: float, warnings) -> Part:
+def _part_from_spec(name: str, spec, w: Where, base: Path, scale: float, warnings, shapes: dict) -> Part:
+    """One part; a shape spelt as one built before (a stack's identical blocks) is not
+    built again: ``shapes`` keeps each built shape's mesh by its spec."""
     from .csg import build_shape, manifold_to_arrays
     from .meshes import load_dxf, load_mesh, within
 
@@ -206,11 +210,17 @@ def _part_from_spec(name: str, spec, w: Where, base: Path, scale: float, warning
     kind = kinds[0]
     world_from_part = _pose(spec.get("pose"), w.at(spec, "pose"), scale)
     if kind == "shape":
-        solid = build_shape(spec["shape"], w.at(spec, "shape"))
-        if scale != 1.0:
-            solid = solid.scale((scale, scale, scale))
-        v, f = manifold_to_arrays(solid)
-        return Part(name, v, f, world_from_part, "", "", "csg")
+        try:
+            key = json.dumps([spec["shape"], scale], sort_keys=True)
+        except (TypeError, ValueError):            # keys of several types, values JSON lacks
+            key = None
+        if key not in shapes or key is None:
+            solid = build_shape(spec["shape"], w.at(spec, "shape"))
+            if scale != 1.0:
+                solid = solid.scale((scale, scale, scale))
+            shapes[key] = manifold_to_arrays(solid)
+        v, f = shapes[key]
+        return Part(name, v.copy(), f.copy(), world_from_part, "", "", "csg")
     ref = spec[kind]
     if isinstance(ref, str):
         ref = {"file": ref}
