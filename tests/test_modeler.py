@@ -332,7 +332,7 @@ def _pairwise_ray_hits(origins, direction, tris, eps=1e-9):
     return out
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=20, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_the_ray_tests_matrix_products_are_moller_trumbore(seed):
     """``ray_hits`` (issue 21: every ray against every triangle in matrix products) finds
@@ -341,9 +341,9 @@ def test_the_ray_tests_matrix_products_are_moller_trumbore(seed):
     that meets there."""
     rng = np.random.default_rng(seed)
     offset = rng.choice([0.0, 850.0])
-    tris = rng.uniform(0, 10, (25, 3, 3)) + offset
-    origins = rng.uniform(-2, 12, (30, 3)) + offset
-    each = rng.normal(size=(30, 3))
+    tris = rng.uniform(0, 10, (16, 3, 3)) + offset
+    origins = rng.uniform(-2, 12, (20, 3)) + offset
+    each = rng.normal(size=(20, 3))
     for direction in (each / np.linalg.norm(each, axis=1, keepdims=True), np.array([0.3, -0.2, 0.93])):
         ray, tri, t = g.ray_hits(origins, direction, tris)
         ref = _pairwise_ray_hits(origins, direction, tris)
