@@ -21,7 +21,10 @@ and, on every node a fact passes, it copies the token through ``Token.__new__``,
 checks the type of every fact it holds, and asks the logging module whether the matcher
 is being debugged. :func:`_lean_tokens` makes a new token only where a feature test
 binds variables, as the tuple it is, and skips the debug line (experta's
-``watchers.MATCHER`` then logs no activations).
+``watchers.MATCHER`` then logs no activations); a pattern's chain of field tests, one
+node a field, runs in one activation (:func:`_chain`). A field test splits its field's
+path once, and logs no line for each test (:func:`_feature_check`; experta's
+``watchers.MATCH`` then logs nothing either).
 
 They are patched into experta's classes here, once, before any engine is built.
 
