@@ -214,12 +214,15 @@ def _part_from_spec(name: str, spec, w: Where, base: Path, scale: float, warning
             key = json.dumps([spec["shape"], scale], sort_keys=True)
         except (TypeError, ValueError):            # keys of several types, values JSON lacks
             key = None
-        if key not in shapes or key is None:
+        arrays = shapes.get(key) if key is not None else None
+        if arrays is None:
             solid = build_shape(spec["shape"], w.at(spec, "shape"))
             if scale != 1.0:
                 solid = solid.scale((scale, scale, scale))
-            shapes[key] = manifold_to_arrays(solid)
-        v, f = shapes[key]
+            arrays = manifold_to_arrays(solid)
+            if key is not None:
+                shapes[key] = arrays
+        v, f = arrays
         return Part(name, v.copy(), f.copy(), world_from_part, "", "", "csg")
     ref = spec[kind]
     if isinstance(ref, str):

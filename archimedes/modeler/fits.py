@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..boxes import box_pairs
-from .geometry import _pair_ray_t, face_normals, ray_hits, shrink, triangles
+from .geometry import face_normals, pair_ray_hits, ray_hits, shrink, triangles
 from .heightfield import envelope, frame_along
 
 # barycentric weights of the sample points on a face: its centre, and towards each corner
@@ -178,7 +178,7 @@ def _wall_gap(ta, tb, z_lo, z_hi, reach, samples: int = 300) -> float | None:
         ends = np.stack([origins - reach * normals, origins + reach * normals])
         ray, tri = box_pairs(ends.min(axis=0), ends.max(axis=0), tb[jdx].min(axis=1), tb[jdx].max(axis=1),
                              1e-6 * (1.0 + reach))
-        hit, t = _pair_ray_t(origins[ray], normals[ray], tb[jdx][tri])
+        hit, t = pair_ray_hits(origins[ray], normals[ray], tb[jdx][tri])
         ray, tri, t = ray[hit], tri[hit], t[hit]
     facing = (np.abs(t) <= reach) & (np.einsum("ij,ij->i", normals[ray], nb[jdx][tri]) < -0.5)
     ray, t = ray[facing], t[facing]

@@ -596,7 +596,7 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
         n = count[li]
         i = order[np.repeat(first[li], n) + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)]
         j = np.repeat(j, n)
-        hit, t = _pair_ray_t(points[i], direction, tris[j])
+        hit, t = pair_ray_hits(points[i], direction, tris[j])
         return t[hit & (t >= t_min)]
 
     cands = [vertex_face(va, pa2, tb, nb, d, -1.0),
@@ -616,7 +616,7 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
     return np.concatenate(cands)
 
 
-def _pair_ray_t(origins, direction, tris, eps: float = 1e-9):
+def pair_ray_hits(origins, direction, tris, eps: float = 1e-9):
     """Moller-Trumbore for ray ``k`` from ``origins[k]`` along ``direction`` (one
     ``(3,)`` for all, or ``(k, 3)``) against triangle ``tris[k]`` (both sides, boundary
     inclusive): ``(hit, t)``, each ``(k,)``."""

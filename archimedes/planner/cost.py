@@ -111,7 +111,7 @@ class _Prefixes:
         for op in ops[keep:]:
             closed, group, count, last = state
             if group is not None and _joins(group, op):
-                group = dict(group, kind=f"multi-{op['kind']}", parts=tuple(group["parts"]) + tuple(op["parts"]))
+                group = _joined(group, op)
             else:
                 if group is not None:
                     closed = _add(closed, group, asm, orientation, params, memo)
@@ -271,11 +271,15 @@ def estimate_ops(asm, steps: list[dict]) -> list[dict]:
     out: list[dict] = []
     for op in steps:
         if out and _joins(out[-1], op):
-            prev = out[-1]
-            out[-1] = dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
+            out[-1] = _joined(out[-1], op)
         else:
             out.append(op)                 # read, never changed, by the costs
     return out
+
+
+def _joined(prev: dict, op: dict) -> dict:
+    """The multi-operator of ``prev`` with ``op`` joining it (see :func:`_joins`)."""
+    return dict(prev, kind=f"multi-{op['kind']}", parts=tuple(prev["parts"]) + tuple(op["parts"]))
 
 
 def _joins(prev: dict, op: dict) -> bool:
