@@ -33,7 +33,31 @@ class _TooLarge(yaml.composer.ComposerError):
     pass
 
 
-class _Loader(yaml.SafeLoader):
+try:                                  # libyaml's scanner and parser, in C (PyYAML's wheels have it)
+    from yaml.cyaml import CParser as _Parser
+except ImportError:                   # a PyYAML built without it: the same parser, in Python
+    class _Parser(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser):   # type: ignore[no-redef]
+        def __init__(self, stream):
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+
+
+class _Loader(yaml.composer.Composer, _Parser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
+    """PyYAML's safe loader, its events from libyaml (seven times faster than PyYAML's
+    scanner and parser in Python). The nodes are composed in Python, by PyYAML's own
+    composer, ahead of the C one in the order of bases: libyaml's parser keeps its own
+    stack (and refuses flow collections nested past its limit), whereas its C composer
+    recurses on the C stack, which a deeply nested document would overflow. In Python
+    the depth is bounded by the interpreter's recursion limit (:func:`read_yaml` reports
+    it). The constructors and resolver are the safe loader's."""
+
+    def __init__(self, stream):
+        _Parser.__init__(self, stream)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        yaml.resolver.Resolver.__init__(self)
+
     def compose_document(self):
         """The document's node graph, refused when its aliases make it stand for more
         than ``EXPANDED_LIMIT`` nodes (nine levels of anchors in 1 KB stand for 387
@@ -113,8 +137,14 @@ def read_yaml(path: Path):
         problem = exc.problem or exc.context or "invalid YAML"
         kind = "YAML too large" if isinstance(exc, _TooLarge) else "YAML syntax error"
         raise InputError(f"{kind}: {problem}", f"{path}{line}") from None
+    except yaml.reader.ReaderError as exc:           # a character YAML does not allow
+        line = text[:exc.position].count("\n") + 1 if isinstance(exc.position, int) else 0
+        char = exc.character if isinstance(exc.character, int) else ord(exc.character or "\0")
+        raise InputError(f"YAML error: {exc.reason} (character #x{char:04x})",
+                         f"{path}:{line}" if line else str(path)) from None
     except yaml.YAMLError as exc:
-        raise InputError(f"YAML error: {exc}", str(path)) from None
+        raise InputError(f"YAML error: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}",
+                         str(path)) from None
     except RecursionError:
         raise InputError("YAML nested too deeply", str(path)) from None
 

@@ -2,6 +2,7 @@
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -130,6 +131,41 @@ def _fails(run_cli, path, *needles):
 def test_yaml_syntax_error_names_its_line(write, run_cli):
     p = write("bad.yaml", "units: mm\nparts:\n  - name: a\n    shape: {box: [1, 1, 1]\n")
     _fails(run_cli, p, "bad.yaml:", "YAML syntax error")
+
+
+def test_yaml_reads_as_the_pure_python_safe_loader_does():
+    """The loader takes its events from libyaml: every YAML file of the project (and of
+    the shared models) gives the same data, with the same line of each key, as PyYAML's
+    safe loader in Python with the same mapping constructor."""
+    import yaml
+
+    from archimedes import yamlio
+
+    class Pure(yaml.SafeLoader):
+        pass
+
+    Pure.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, yamlio._construct_mapping)
+
+    def with_lines(x):
+        if isinstance(x, yamlio.Node):
+            return x.line, dict(x.key_lines), {k: with_lines(v) for k, v in x.items()}
+        return [with_lines(v) for v in x] if isinstance(x, list) else x
+
+    root = Path(__file__).resolve().parents[1]
+    files = sorted(p for p in root.rglob("*.yaml") if ".venv" not in p.parts)
+    assert len(files) >= 20
+    for path in files:
+        text = path.read_text()
+        assert with_lines(yaml.load(text, Loader=yamlio._Loader)) == with_lines(yaml.load(text, Loader=Pure)), path
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("units: mm\nparts: " + "[" * 100_000 + "]" * 100_000 + "\n", "bad.yaml:"),     # the C parser's limit
+    ("".join("  " * i + "- \n" for i in range(3000)), "nested too deeply"),
+    ("units: mm\nparts: [a\x07]\n", "bad.yaml:2: YAML error: "),                     # a control character
+])
+def test_hostile_yaml_fails_on_one_line(write, run_cli, text, needle):
+    _fails(run_cli, write("bad.yaml", text), needle)
 
 
 def test_unknown_key_suggests_the_right_one(write, run_cli):
