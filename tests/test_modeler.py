@@ -456,3 +456,35 @@ def test_the_fits_wall_gaps_are_the_same_with_the_broad_phase_and_without(name, 
     monkeypatch.setattr(fits, "_ALL_PAIRS", 0)
     assert every_fit() == every
     assert sum(f is not None and f.clearance is not None for f in every) >= 2
+
+
+def _smallest_sphere_by_brute_force(pts):
+    """The textbook definition: of the spheres through 1 to 4 of the points (each the
+    least-squares centre in the span of its edges) that hold every point, the smallest."""
+    from itertools import combinations
+
+    best = np.inf
+    for k in range(1, 5):
+        for sub in combinations(range(len(pts)), k):
+            s = pts[list(sub)]
+            e = s[1:] - s[0]
+            c = s[0] + (np.linalg.lstsq(2 * e @ e.T, np.diag(e @ e.T), rcond=None)[0] @ e if k > 1 else 0)
+            r = np.linalg.norm(s - c, axis=1).max()
+            if np.linalg.norm(pts - c, axis=1).max() <= r * (1 + 1e-9) + 1e-9:
+                best = min(best, r)
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_bounding_sphere_is_the_smallest_that_holds_every_point(seed):
+    from archimedes.modeler.manifold_modeler import bounding_sphere
+
+    rng = np.random.default_rng(seed)
+    clouds = [rng.normal(size=(9, 3)), rng.normal(size=(10, 3)) * [1, 1, 0],          # coplanar
+              np.outer(rng.normal(size=8), [1, 2, 3]), np.round(rng.normal(size=(10, 3))),  # on a line; repeated
+              np.c_[np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4), np.zeros(8)] * 5 + 1,
+              rng.normal(size=(8, 3)) / np.linalg.norm(rng.normal(size=(8, 3)), axis=1, keepdims=True)]
+    for pts in clouds:
+        c, r = bounding_sphere(pts)
+        assert np.linalg.norm(pts - c, axis=1).max() <= r + 1e-12
+        assert r == pytest.approx(_smallest_sphere_by_brute_force(pts), rel=1e-7, abs=1e-9)

@@ -30,46 +30,86 @@ def mass_properties(vertices: np.ndarray, faces: np.ndarray) -> tuple[float, np.
 
 
 def bounding_sphere(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """The minimal enclosing sphere (Welzl's algorithm on the convex hull's vertices; the
-    radius is then taken over every point, so that all are inside)."""
+    """The minimal enclosing sphere of ``points``, by pivoting (Gaertner's miniball):
+    the sphere of a few support points grows to take in the farthest point of the
+    convex hull's vertices until none is outside; each step is one scan of them and an
+    exact sphere of at most five points (:func:`_small_sphere`). The radius is then
+    taken over every point, so that all are inside."""
     p = np.asarray(points, float)
     hull = np.asarray(mf.Manifold.hull_points(p).to_mesh64().vert_properties)[:, :3] if len(p) >= 4 else p
-    pts = np.unique(np.round(hull, 9), axis=0)
-    pts = pts[np.random.default_rng(0).permutation(len(pts))]    # expected linear time, deterministic
-    c = np.asarray(_welzl(pts, len(pts), [])[0])
+    pts = np.unique(np.round(hull if len(hull) >= 4 else p, 9), axis=0)   # a flat set has no hull
+    c, r2, support = pts[0], 0.0, [tuple(map(float, pts[0]))]
+    for _ in range(4 * len(pts) + 16):   # the radius grows at each step: few are needed
+        d2 = np.einsum("ij,ij->i", pts - c, pts - c)
+        k = int(np.argmax(d2))
+        if d2[k] <= r2 * (1 + 1e-9) + 1e-12:
+            break
+        ring = [tuple(map(float, pts[k])), *support]
+        centre, r2 = _small_sphere(ring, len(ring), [])
+        support = [q for q in ring if _d2(q, centre) >= r2 * (1 - 1e-9) - 1e-12]
+        c = np.asarray(centre)
     return c, float(np.sqrt(np.max(np.einsum("ij,ij->i", p - c, p - c))))
 
 
-def _welzl(pts: np.ndarray, n: int, boundary: list) -> tuple[tuple, float]:
-    """Centre and squared radius of the smallest sphere around ``pts[:n]`` with the
-    ``boundary`` points on its surface: each point outside the sphere so far joins the
-    boundary for the points before it (the recursion is at most four deep)."""
+def _d2(a: tuple, b: tuple) -> float:
+    return (a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2
+
+
+def _small_sphere(pts: list[tuple], n: int, boundary: list[tuple]) -> tuple[tuple, float]:
+    """Centre and squared radius of the smallest sphere around ``pts[:n]`` (a handful)
+    with the ``boundary`` points on its surface (Welzl's recursion): each point outside
+    the sphere so far joins the boundary for the points before it."""
     c, r2 = _circumsphere(boundary)
-    i = 0
-    while len(boundary) < 4 and i < n:
-        d2 = np.einsum("ij,ij->i", pts[i:n] - c, pts[i:n] - c)
-        outside = np.flatnonzero(d2 > r2 * (1 + 1e-9) + 1e-12)
-        if not len(outside):
+    for i in range(n):
+        if len(boundary) == 4:
             break
-        i += int(outside[0])
-        c, r2 = _welzl(pts, i, boundary + [pts[i]])
-        i += 1
+        if _d2(pts[i], c) > r2 * (1 + 1e-9) + 1e-12:
+            c, r2 = _small_sphere(pts, i, boundary + [pts[i]])
     return c, r2
 
 
 def _circumsphere(boundary: list[tuple]) -> tuple[tuple, float]:
-    """The smallest sphere with every point of ``boundary`` (at most 4) on its surface."""
+    """The smallest sphere with every point of ``boundary`` (at most 4) on its surface:
+    centre ``a + sum_k t_k (p_k - a)``, equidistant from all, so ``(2 G) t = diag(G)``
+    with ``G`` the Gram matrix of the edges from ``a`` (solved by Cramer's rule, or in
+    the least-squares sense when the points are (nearly) collinear or coplanar)."""
     if not boundary:
         return (0.0, 0.0, 0.0), -1.0
-    a = np.asarray(boundary[0])
+    a = boundary[0]
     if len(boundary) == 1:
-        return tuple(a), 0.0
-    # centre a + sum_k t_k (p_k - a), equidistant from all: solve in the span of the edges
-    e = np.asarray(boundary[1:]) - a
-    gram = e @ e.T
-    t = np.linalg.lstsq(2 * gram, np.diag(gram), rcond=None)[0]
-    c = a + t @ e
-    return tuple(map(float, c)), float(np.max(np.sum((np.asarray(boundary) - c) ** 2, axis=1)))
+        return a, 0.0
+    e = [(p[0] - a[0], p[1] - a[1], p[2] - a[2]) for p in boundary[1:]]
+    gram = [[2.0 * (u[0] * v[0] + u[1] * v[1] + u[2] * v[2]) for v in e] for u in e]
+    t = _cramer(gram, [0.5 * gram[i][i] for i in range(len(e))])
+    if t is None:
+        edges = np.asarray(e)
+        g = edges @ edges.T
+        t = np.linalg.lstsq(2 * g, np.diag(g), rcond=None)[0].tolist()
+    c = tuple(a[j] + sum(t[i] * e[i][j] for i in range(len(e))) for j in range(3))
+    return c, max(_d2(p, c) for p in boundary)
+
+
+def _cramer(m: list[list[float]], r: list[float]) -> list[float] | None:
+    """``m x = r`` for ``m`` of size 1 to 3, or ``None`` when ``m`` is (nearly) singular."""
+    n = len(m)
+    if n == 1:
+        return [r[0] / m[0][0]] if m[0][0] > 0 else None
+    if n == 2:
+        (a, b), (c, d) = m
+        det, scale = a * d - b * c, abs(a * d) + abs(b * c)
+        if not abs(det) > 1e-12 * scale:
+            return None
+        return [(r[0] * d - b * r[1]) / det, (a * r[1] - r[0] * c) / det]
+    (a, b, c), (d, e, f), (g, h, i) = m
+    co = (e * i - f * h, d * i - f * g, d * h - e * g)
+    det = a * co[0] - b * co[1] + c * co[2]
+    scale = abs(a * e * i) + abs(b * f * g) + abs(c * d * h) + abs(c * e * g) + abs(b * d * i) + abs(a * f * h)
+    if not abs(det) > 1e-12 * scale:
+        return None
+    x = (r[0] * co[0] - b * (r[1] * i - f * r[2]) + c * (r[1] * h - e * r[2])) / det
+    y = (a * (r[1] * i - f * r[2]) - r[0] * co[1] + c * (d * r[2] - r[1] * g)) / det
+    z = (a * (e * r[2] - r[1] * h) - b * (d * r[2] - r[1] * g) + r[0] * co[2]) / det
+    return [x, y, z]
 
 
 class ManifoldModeler:
