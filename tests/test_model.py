@@ -208,6 +208,19 @@ def test_a_mesh_with_a_small_hole_is_repaired_and_reported(tmp_path, write, run_
     assert "mesh repaired:" in out and "closed 3 open edges in 1 boundary loop" in out
 
 
+@pytest.mark.parametrize("drop", [0, 1, 5, 40])
+def test_open_edges_are_the_edges_whose_reverse_no_face_runs(drop):
+    from archimedes.model.repair import open_edges
+
+    rng = np.random.default_rng(drop)
+    faces = np.asarray(trimesh.creation.icosphere(3).faces)
+    faces = faces[rng.permutation(len(faces))[drop:]]
+    faces[:2] = faces[:2, ::-1]                       # two turned faces: their edges run twice one way
+    edges = [(int(f[i]), int(f[(i + 1) % 3])) for i in range(3) for f in faces]     # as open_edges lists them
+    runs = set(edges)
+    assert open_edges(faces).tolist() == [list(e) for e in edges if (e[1], e[0]) not in runs]
+
+
 def test_an_unrepairable_open_mesh_fails(tmp_path, write, run_cli):
     sheet = trimesh.Trimesh([[0, 0, 0], [10, 0, 0], [0, 10, 0], [10, 10, 0.5]], [[0, 1, 2], [1, 3, 2]])
     sheet.export(tmp_path / "sheet.stl")
