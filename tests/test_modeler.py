@@ -278,40 +278,6 @@ def test_what_is_derived_from_a_mesh_is_kept_for_those_arrays_and_read_only():
     assert g.shrink(v, f, 0.1) is not g.shrink(v, f, 0.1)      # the function itself keeps nothing
 
 
-def test_the_swept_height_fields_bound_the_solids_and_prove_only_free_motions():
-    """The swept test's bounds (issue 21: only faces looking the way of the bound are
-    rasterised) hold the exact envelope at every pixel centre, and a motion it proves
-    free is free by the exact test, on the pattern wheel's pairs."""
-    from archimedes.modeler.heightfield import bounding_envelope, envelope, frame_along, swept_clear
-
-    asm = load_assembly("pattern_wheel")
-    for name in ("base_disk", "pin_1", "cog_1", "wheel"):
-        v, f = asm.parts[name].design_vertices, asm.parts[name].faces
-        for d in [(0, 0, 1), (1, 0, 0), (0.6, 0.0, -0.8)]:
-            p = v @ frame_along(np.array(d, float))
-            lo, hi = p[:, :2].min(0) - 0.3, p[:, :2].max(0) + 0.3
-            h = float((hi - lo).max() / 60)
-            shape = tuple(int(x) for x in np.ceil((hi - lo) / h))
-            for upper in (True, False):
-                exact = envelope(p[f], lo[0], lo[1], h, shape, upper)
-                bound = bounding_envelope(p[f], lo[0], lo[1], h, shape, upper)
-                covered = np.isfinite(exact)
-                assert np.all(np.isfinite(bound[covered])), (name, d, upper)
-                gap = bound[covered] - exact[covered] if upper else exact[covered] - bound[covered]
-                assert gap.min() >= -1e-9, (name, d, upper)
-    pairs = [("pin_1", "base_disk"), ("cog_1", "pin_1"), ("wheel", "arbor"), ("top_disk", "base_disk"),
-             ("washer", "base_disk"), ("cog_1", "wheel"), ("pin_1", "pin_3"), ("wheel", "top_disk")]
-    proved = 0
-    for a, b in pairs:
-        pa, pb = asm.parts[a], asm.parts[b]
-        for d in [(0, 0, 1), (0, 0, -1), (1, 0, 0), (0, -1, 0)]:
-            if swept_clear(pa.design_vertices, pa.faces, pb.design_vertices, pb.faces, np.array(d, float),
-                           0.5 * tol.contact):
-                proved += 1
-                assert g.free_distance(pa.design_vertices, pa.faces, pb.design_vertices, pb.faces, d) == math.inf
-    assert proved >= 12        # 14 of the 16 motions the exact test finds free (none of a peg in its hole)
-
-
 def _pairwise_ray_hits(origins, direction, tris, eps=1e-9):
     """Moller-Trumbore one ray and one triangle at a time, as the textbook writes it."""
     d = np.broadcast_to(np.asarray(direction, float), origins.shape)

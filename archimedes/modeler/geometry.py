@@ -28,7 +28,6 @@ from ..boxes import box_pairs
 from ..constants import tol
 from ..model.csg import arrays_to_manifold
 from ..transforms import basis, cross
-from .heightfield import swept_clear
 
 _CHUNK = 1 << 20  # pair evaluations per numpy block
 _DERIVED = 16     # meshes whose derived data is kept, per function (a pair's, and then some)
@@ -408,10 +407,6 @@ def free_distance(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     d = unit(direction)
     va, vb = np.asarray(va, float), np.asarray(vb, float)
     fa, fb = np.asarray(fa), np.asarray(fb)
-    # the swept height fields prove most free pairs free at once: worth it when the
-    # question is whether A collides; an exact distance is asked of pairs that do
-    if not snap and swept_clear(va, fa, vb, fb, d, 0.5 * contact):
-        return float("inf")
     lo_a, hi_a = _aabb(va)
     lo_b, hi_b = _aabb(vb)
     # Broad phase: A's bounding box swept along d (to infinity) against B's box.
