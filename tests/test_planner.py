@@ -185,6 +185,26 @@ def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     assert bounded["nodes"] < unbounded["nodes"]
 
 
+@pytest.mark.parametrize("name", ["pattern_wheel", "gearbox", "stack_12"])
+def test_identical_parts_turned_alike_take_the_tool_each_one_would(name):
+    """The cost model works a part's tool out once for identical parts turned the same
+    way (issue 21): it is the tool the part's own grasps choose, for every part and up."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.grasping import _candidates
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.planner.cost import tool_for
+
+    asm = assembly_from_spec(FAMILIES["stack"](12), "stack_12") if name == "stack_12" else load_assembly(name)
+    params = load_params()
+    ups = [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)]
+    for up in ups:
+        for p in asm.names:
+            own = _candidates(asm.parts[p], up, params["tools"])
+            assert tool_for(asm, p, params, up) == (own[0][0] if own else "vacuum"), (p, up)
+    if name != "gearbox":              # the wheel's pins and cogs, the stack's blocks: worked out once
+        assert len(asm.__dict__["_tool_for"]) < len(ups) * len(asm.names)
+
+
 def test_the_bound_counts_the_tool_changes_that_the_order_forces(wheel_plan):
     """The bound's tool changes (issue 21): after the wheel's base disk (vacuum), the
     chain top disk, pins, cogs (gripper), wheel (vacuum), washer (gripper) forces three

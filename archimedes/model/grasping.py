@@ -29,12 +29,17 @@ def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
     ``up`` (design frame) up: the gripper's jaws across a band of the top, the vacuum
     cup on the flat top face; the gripper first. Worked out once per part, side up and
     tool limits: the cost model asks it for every candidate plan."""
-    g, vac = tools["gripper"], tools["vacuum"]
-    key = (tuple(float(x) for x in up), g["min_width_mm"], g["max_width_mm"], vac["min_flat_area_mm2"])
+    key = (tuple(float(x) for x in up), *limits(tools))
     memo = part.__dict__.setdefault("_grasp_candidates", {})
     if key not in memo:
         memo[key] = _candidates(part, up, tools)
     return list(memo[key])
+
+
+def limits(tools: dict) -> tuple[float, float, float]:
+    """The tool limits the grasps depend on: the gripper's widths, the cup's least area."""
+    g, vac = tools["gripper"], tools["vacuum"]
+    return g["min_width_mm"], g["max_width_mm"], vac["min_flat_area_mm2"]
 
 
 def _candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
