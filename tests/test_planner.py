@@ -185,24 +185,39 @@ def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     assert bounded["nodes"] < unbounded["nodes"]
 
 
-@pytest.mark.parametrize("name", ["pattern_wheel", "gearbox", "stack_12"])
-def test_identical_parts_turned_alike_take_the_tool_each_one_would(name):
-    """The cost model works a part's tool out once for identical parts turned the same
-    way (issue 21): it is the tool the part's own grasps choose, for every part and up."""
+# two identical bars 40 x 4 mm, the second turned 45 degrees about z: across the design
+# frame's axes the first is 4 mm wide (the gripper takes it), the second 31 mm (it does not)
+TURNED_BARS = {"units": "mm", "parts": [
+    {"name": "bar_a", "shape": {"box": [40, 4, 4]}},
+    {"name": "bar_b", "shape": {"box": [40, 4, 4]}, "pose": {"translate": [0, 0, 4], "rotate": [0, 0, 45]}}]}
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "gearbox", "stack_12", "turned_bars"])
+def test_identical_parts_turned_alike_share_the_grasps_each_one_would_have(name):
+    """The grasps are worked out once for identical parts in the same orientation
+    (issue 21): they are each part's own, for every part and side up, and so is the
+    tool the cost model chooses."""
+    from archimedes.model import grasping
     from archimedes.model.generate import FAMILIES
-    from archimedes.model.grasping import _candidates
     from archimedes.model.loader import assembly_from_spec
     from archimedes.planner.cost import tool_for
 
-    asm = assembly_from_spec(FAMILIES["stack"](12), "stack_12") if name == "stack_12" else load_assembly(name)
+    asm = (assembly_from_spec(FAMILIES["stack"](12), "stack_12") if name == "stack_12" else
+           assembly_from_spec(TURNED_BARS, name) if name == "turned_bars" else load_assembly(name))
     params = load_params()
+    grasping._SHARED.clear()
     ups = [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)]
     for up in ups:
         for p in asm.names:
-            own = _candidates(asm.parts[p], up, params["tools"])
+            own = grasping._candidates(asm.parts[p], up, params["tools"])
+            shared = grasping.candidates(asm.parts[p], up, params["tools"])
+            assert [c[0] for c in shared] == [c[0] for c in own], (p, up)
+            assert np.allclose([c[1:] for c in shared], [c[1:] for c in own], rtol=1e-9, atol=1e-9), (p, up)
             assert tool_for(asm, p, params, up) == (own[0][0] if own else "vacuum"), (p, up)
-    if name != "gearbox":              # the wheel's pins and cogs, the stack's blocks: worked out once
-        assert len(asm.__dict__["_tool_for"]) < len(ups) * len(asm.names)
+    if name in ("pattern_wheel", "stack_12"):      # their pins and cogs, its blocks: worked out once
+        assert len(grasping._SHARED) < len(ups) * len(asm.names)
+    if name == "turned_bars":
+        assert [tool_for(asm, p, params) for p in ("bar_a", "bar_b")] == ["gripper", "vacuum"]
 
 
 def test_the_bound_counts_the_tool_changes_that_the_order_forces(wheel_plan):

@@ -4,6 +4,8 @@ model and the compiler's grasp planner both ask this, so that they choose alike.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from ..transforms import rotation_between
@@ -24,16 +26,26 @@ def top_point(vertices: np.ndarray) -> np.ndarray:
     return np.array([xy[0], xy[1], top])
 
 
+_SHARED: OrderedDict = OrderedDict()      # the grasps of a part model turned one way
+_SHARED_SIZE = 20_000
+
+
 def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
     """``(tool, width or area, grip depth)`` for the grasps the part's top allows, with
     ``up`` (design frame) up: the gripper's jaws across a band of the top, the vacuum
-    cup on the flat top face; the gripper first. Worked out once per part, side up and
-    tool limits: the cost model asks it for every candidate plan."""
-    key = (tuple(float(x) for x in up), *limits(tools))
-    memo = part.__dict__.setdefault("_grasp_candidates", {})
-    if key not in memo:
-        memo[key] = _candidates(part, up, tools)
-    return list(memo[key])
+    cup on the flat top face; the gripper first. Worked out once per part model, turn,
+    side up and tool limits: identical parts in the same orientation differ by a
+    translation, which the grasps, measured along the design frame's axes, do not see
+    (the cost model asks for every candidate plan, the compiler for every part)."""
+    turned = np.round(part.world_from_part[:3, :3], 9) + 0.0
+    key = (part.signature, turned.tobytes(), tuple(float(x) for x in up), *limits(tools))
+    if key in _SHARED:
+        _SHARED.move_to_end(key)
+    else:
+        _SHARED[key] = _candidates(part, up, tools)
+        if len(_SHARED) > _SHARED_SIZE:
+            _SHARED.popitem(last=False)
+    return list(_SHARED[key])
 
 
 def limits(tools: dict) -> tuple[float, float, float]:

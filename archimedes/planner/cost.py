@@ -3,26 +3,16 @@ inversions and fixtures, weighted by ``knowledge_base/planner.yaml``."""
 
 from __future__ import annotations
 
-import numpy as np
-
-from ..model.grasping import candidates, limits
+from ..model.grasping import candidates
 from .plan import UPS
 
 
 def tool_for(asm, part: str, params: dict, up=(0.0, 0.0, 1.0)) -> str:
     """The end effector for a part standing with ``up`` up: the first whose grasp its
     top allows (:func:`~archimedes.model.grasping.candidates`, as the compiler's grasp
-    planner asks), else the vacuum gripper. Identical parts turned the same way (the
-    same part model, ``up`` the same in its own frame) take the same tool: it is
-    worked out for the first of them."""
-    p, tools = asm.parts[part], params["tools"]
-    local_up = np.round(p.world_from_part[:3, :3].T @ np.asarray(up, float), 9) + 0.0
-    key = (p.signature, local_up.tobytes(), *limits(tools))
-    memo = asm.__dict__.setdefault("_tool_for", {})
-    if key not in memo:
-        allowed = candidates(p, up, tools)
-        memo[key] = allowed[0][0] if allowed else "vacuum"
-    return memo[key]
+    planner asks), else the vacuum gripper."""
+    allowed = candidates(asm.parts[part], up, params["tools"])
+    return allowed[0][0] if allowed else "vacuum"
 
 
 def operator_seconds(op: dict, params: dict) -> float:
