@@ -126,6 +126,7 @@ class Reference:
         check_keys(data, {"language", "manual", "index", "aggregates", "operators", "kinds", "statements",
                           "functions"}, where.at(data), {"language", "manual", "statements"})
         self._judged: dict[str, str | None] = {}      # a line's shape -> its statement
+        self._spelt: dict[str, str] = {}              # a token -> its stock spelling
         self.language = str(data["language"])
         self.manual = str(data["manual"])
         self.index = str(data.get("index", "[]"))              # the brackets of an array index
@@ -203,18 +204,29 @@ class Reference:
         forms. Words of the forms, upper-case words (keywords, the controller's
         constants) and names past 15 characters stay as they are, as a kind's pattern
         may tell them apart."""
+        spelt = self._spelt
+
         def stock(m):
             t = m.group(0)
-            if t.startswith('"'):
-                return '"s"'
-            if t[0].isdigit():
-                return "0"
-            bare = t.lstrip("$\\")
-            if t.startswith("\\") or bare.lower() in self._words or bare.isupper() or len(bare) > 15:
-                return t
-            return ("$" if t.startswith("$") else "") + "a"
+            out = spelt.get(t)
+            if out is None:
+                if len(spelt) >= 200_000:
+                    spelt.clear()
+                out = spelt[t] = self._stock(t)
+            return out
 
         return _TOKEN.sub(stock, text)
+
+    def _stock(self, t: str) -> str:
+        """One token of a line in its stock spelling (:meth:`_shape`)."""
+        if t.startswith('"'):
+            return '"s"'
+        if t[0].isdigit():
+            return "0"
+        bare = t.lstrip("$\\")
+        if t.startswith("\\") or bare.lower() in self._words or bare.isupper() or len(bare) > 15:
+            return t
+        return ("$" if t.startswith("$") else "") + "a"
 
     def statement_of(self, line: str) -> str | None:
         """The name of the statement whose reference form ``line`` is, or ``None``. A

@@ -166,11 +166,17 @@ class Target:
         return path.read_text(encoding="utf-8")
 
     def generate(self, actions: list[dict]):
-        """Yield the program's lines: each action's skeleton, expanded."""
+        """Yield the program's lines: each action's skeleton, expanded (each skeleton
+        read once a program)."""
+        skeletons: dict[str, str | None] = {}
         for action in actions:
-            if action["action"] in OPTIONAL and not (self.folder / f"{action['action']}.tmpl").is_file():
+            kind = action["action"]
+            if kind not in skeletons:
+                skeletons[kind] = None if kind in OPTIONAL and not (self.folder / f"{kind}.tmpl").is_file() \
+                    else self.skeleton(kind)
+            if skeletons[kind] is None:
                 continue
-            text = render(self.skeleton(action["action"]), action, f"{self.folder.name}/{action['action']}.tmpl")
+            text = render(skeletons[kind], action, f"{self.folder.name}/{kind}.tmpl")
             if self.charset == "ascii":      # a controller that reads ASCII: names in comments escaped
                 text = text.encode("ascii", "backslashreplace").decode("ascii")
             for line in text.splitlines():
