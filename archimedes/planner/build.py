@@ -189,7 +189,7 @@ def build_plan(asm, outcome, params: dict, items_order: nx.DiGraph, modeler,
     for s in asm.subassemblies:
         plan["subassemblies"]["children"].append({"name": s.name, "parts": list(s.parts), "children": []})
     plan["explanation"] = order_explanation(outcome)
-    return Plan.from_data(plan, asm.source, fixture_meshes(outcome.fixtures))
+    return Plan.from_data(plan, asm.source, fixture_meshes(outcome.fixtures), built=True)
 
 
 def fixture_meshes(fixtures) -> dict:

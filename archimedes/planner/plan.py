@@ -255,13 +255,17 @@ class Plan:
                 "explanation": list(self.explanation)}
 
     @classmethod
-    def from_data(cls, data, where: str = "plan", meshes: dict | None = None) -> "Plan":
+    def from_data(cls, data, where: str = "plan", meshes: dict | None = None, built: bool = False) -> "Plan":
         """A plan from its plain data, checked against the schema first; ``meshes`` gives
-        fixtures' solids by name, as STL bytes."""
+        fixtures' solids by name, as STL bytes. ``built``: the planner's own data
+        (:func:`~archimedes.planner.build.build_plan`), which follows the schema by
+        construction, as the tests check on every library model: the schema check, a
+        third of a second for 200 parts, is for data from outside."""
         if not isinstance(data, dict):
             raise InputError("a plan is a mapping", where)
         data = json.loads(json.dumps(data))              # plain JSON types, as the schema sees them
-        validate(data, where)
+        if not built:
+            validate(data, where)
         meshes = meshes or {}
         plan = cls(data["assembly"], data.get("source", ""), Orientation.from_data(data["orientation"]),
                    tuple(Step.from_data(s) for s in data["steps"]), tuple(tuple(e) for e in data["precedence"]),
@@ -269,7 +273,7 @@ class Plan:
                                                 for f in data["fixtures"]),
                    data["cost"], data.get("search", {}), tuple(data.get("explanation", ())))
         plan._check_itself(where)
-        object.__setattr__(plan, "_checked", plan._content())     # what passed the schema
+        object.__setattr__(plan, "_checked", plan._content())     # what passed the schema (or was built)
         return plan
 
     def _content(self) -> str:
