@@ -111,6 +111,7 @@ class _Side:
         self.buckets: dict = {(): kind()}
         self.keys: tuple = ()
         self.names: frozenset | None = None      # the variables its tokens bind
+        self.seen: frozenset | None = None       # the keys of a context that binds just those
 
     def key_of(self, context: dict) -> tuple:
         return tuple(context[k] for k in self.keys)
@@ -147,11 +148,14 @@ def _key(node, mine: _Side, context: dict) -> tuple:
     """The bucket of a token arriving at ``mine``. The shared variables are learnt from
     the first token of each side; the node scans instead if a token binds another set
     of variables, or a value cannot be hashed."""
-    here = frozenset(k for k in context if isinstance(k, str))
-    if mine.names is None:
-        mine.names = here
-    elif here != mine.names and node._shared is not False:
-        _scan(node)
+    if mine.seen is None or context.keys() != mine.seen:     # the keys seen bind the same variables
+        here = frozenset(k for k in context if isinstance(k, str))
+        if mine.names is None:
+            mine.names = here
+        elif here != mine.names and node._shared is not False:
+            _scan(node)
+        if here == mine.names:
+            mine.seen = frozenset(context)
     left, right = node.left_memory, node.right_memory
     try:
         if node._shared is None and left.names is not None and right.names is not None:

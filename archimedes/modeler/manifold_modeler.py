@@ -125,6 +125,7 @@ class ManifoldModeler:
         self._shapes: dict[tuple, tuple] = {}
         self._overlaps: dict[tuple, float] = {}
         self._rays: dict[tuple, np.ndarray] = {}
+        self._pair_keys: dict[tuple[str, str], tuple] = {}
         limits = model_tolerances()
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
@@ -214,8 +215,11 @@ class ManifoldModeler:
         """What a query about a pair depends on: the two part models and b's pose in a's
         frame. Identical parts in the same relative pose (the pins of a pattern in their
         holes) share every answer, which is then computed once."""
-        pa, pb = self._part(a), self._part(b)
-        return pa.signature, pb.signature, pa.pose_of(pb)
+        key = self._pair_keys.get((a, b))
+        if key is None:
+            pa, pb = self._part(a), self._part(b)
+            key = self._pair_keys[(a, b)] = (pa.signature, pb.signature, pa.pose_of(pb))
+        return key
 
     def collides_along(self, a: str, b: str, direction: Sequence[float]) -> bool:
         return self._collides(a, b, tuple(float(x) for x in g.unit(direction)))
