@@ -225,11 +225,11 @@ class StateFacts:
         candidate direction across the up direction."""
         if self._cradled(p, up):
             return True
-        others = [q for q in state if q != p]
-        if self.fits(p, others, tuple(float(x) for x in up)):
+        # the fits with the other parts of the state (the parts near p are never p)
+        if self.fits(p, state, tuple(float(x) for x in up)):
             return True
         across = [d for d in self.rel.directions if abs(np.dot(d, up)) < 1e-9]
-        if any(self.fits(p, others, tuple(float(x) for x in d)) for d in across):
+        if any(self.fits(p, state, tuple(float(x) for x in d)) for d in across):
             return True
         return bool(across) and not any(self.rel.removable(p, state, d) for d in across)
 
