@@ -24,7 +24,9 @@ binds variables, as the tuple it is, and skips the debug line (experta's
 ``watchers.MATCHER`` then logs no activations); a pattern's chain of field tests, one
 node a field, runs in one activation (:func:`_chain`). A field test splits its field's
 path once, and logs no line for each test (:func:`_feature_check`; experta's
-``watchers.MATCH`` then logs nothing either).
+``watchers.MATCH`` then logs nothing either). A fact's plain values are stored, and
+checked against its fields' types, without a dispatch and a schema object a value
+(:func:`_lean_facts`).
 
 They are patched into experta's classes here, once, before any engine is built.
 
@@ -64,6 +66,7 @@ from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E
 from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
 from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
 from experta.matchers.rete.token import Token  # noqa: E402
+from experta.utils import freeze  # noqa: E402
 
 
 _PATCHES: dict[type, dict] = {}
@@ -72,7 +75,8 @@ _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
-                                (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)))}
+                                (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)),
+                                (Fact, ("__setitem__",)), (Field, ("validate",)))}
 
 
 def _route_by_type() -> None:
@@ -328,6 +332,33 @@ def _feature_check() -> None:
     _PATCHES[FeatureCheck] = {"__call__": call}
 
 
+def _lean_facts() -> None:
+    """A fact's plain values (strings, numbers, None, tuples) stored as they are, and a
+    field whose schema is a type checked with ``isinstance``: what experta's ``freeze``
+    (a single dispatch on every value) and the ``schema`` library's validation of each
+    field do with them, without their per-call work. Any other value or schema goes to
+    experta's own code."""
+    plain = frozenset((str, int, float, bool, type(None), tuple))
+
+    def setitem(self, key, value):
+        if self.get("__factid__") is not None:
+            raise RuntimeError("A fact can't be modified after declaration.")
+        dict.__setitem__(self, key, value if type(value) in plain else freeze(value))
+
+    original = _ORIGINAL[Field]["validate"]
+
+    def validate(self, data):
+        kind = self.validator._schema
+        if type(data) in plain and type(kind) is type:
+            if not isinstance(data, kind):
+                raise TypeError(f"{data!r} should be instance of {kind.__name__!r}")
+            return
+        original(self, data)
+
+    _PATCHES[Fact] = {"__setitem__": setitem}
+    _PATCHES[Field] = {"validate": validate}
+
+
 def use_fast_matcher(on: bool = True) -> None:
     """Patch experta's Rete nodes (the default), or restore experta's own methods (the
     tests compare the two). Engines built afterwards use the choice."""
@@ -341,6 +372,7 @@ _hashed_joins()
 _hashed_negations()
 _lean_tokens()
 _feature_check()
+_lean_facts()
 use_fast_matcher()
 
 __all__ = [

@@ -128,3 +128,36 @@ def test_the_fast_matcher_is_what_engines_use():
     assert OrdinaryMatchNode._activate_left is experta_compat._PATCHES[OrdinaryMatchNode]["_activate_left"]
     ops = [("declare", "item", 1, 2), ("declare", "link", 1, 3), ("declare", "item", 3, 2)]
     assert ("same_value_across", (1, 2, 3)) in _activations(ops, fast=True)[-1]
+
+
+# --- the lean facts store and check what experta's own do ----------------------------------
+
+_VALUES = st.one_of(st.integers(), st.floats(allow_nan=False), st.booleans(), st.none(), st.text(max_size=3),
+                    st.tuples(st.integers(), st.text(max_size=2)), st.lists(st.integers(), max_size=3),
+                    st.dictionaries(st.text(max_size=2), st.integers(), max_size=2))
+
+
+def _made(values: dict, fast: bool):
+    from archimedes.knowledge_base.facts import Column, Fit, Supported
+
+    use_fast_matcher(fast)
+    try:
+        out = []
+        for cls in (Supported, Fit, Column, PartFact, Item):
+            fact = cls(**values)
+            try:
+                fact.validate()
+                verdict = "valid"
+            except ValueError as exc:
+                verdict = str(exc)
+            out.append((cls.__name__, sorted((k, type(v).__name__, repr(v)) for k, v in fact.items()), verdict))
+        return out
+    finally:
+        use_fast_matcher(True)
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.dictionaries(st.sampled_from(["step", "part", "on", "held", "others", "role", "height", "name",
+                                        "diameter", "top", "parts"]), _VALUES, max_size=6))
+def test_the_lean_facts_agree_with_experta(values):
+    assert _made(values, fast=True) == _made(values, fast=False)
