@@ -482,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
     debug.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                        help="show tracebacks of internal errors")
     debug.add_argument("--no-cache", action="store_true",
-                       help="compute the relations afresh, and do not store them (the cache is "
+                       help="compute the relations, the interference check and the fixtures afresh, and do not "
+                            "store them (the cache is "
                             "~/.cache/archimedes, or $ARCHIMEDES_CACHE_DIR)")
     debug.add_argument("--allow-outside", action="store_true",
                        help="let a model read files outside its own folder (meshes, scenes, a glTF's "

@@ -253,10 +253,22 @@ def test_cached_relations_give_the_same_plan_and_skip_the_stage(tmp_path, monkey
     assert code == 0, err
     assert len(list((tmp_path / "cache" / "relations").glob("*.json"))) == 1
 
+    assert len(list((tmp_path / "cache" / "interference").glob("*.json"))) == 1
+    assert list((tmp_path / "cache" / "fixtures").glob("*.json"))                # the nest plate, cradles tried
+
     def computed(*_):
         raise AssertionError("the relations were computed again")
 
     monkeypatch.setattr(analysis, "_analyze", computed)
+    # nor are the parts intersected again for the loader's check, nor the fixtures designed
+    from archimedes.model import loader
+    from archimedes.planner import fixtures
+
+    for owner, name in ((loader, "_interpenetrations"), (fixtures, "_design_nest"), (fixtures, "_design_cradle")):
+        def again(*_, name=name):
+            raise AssertionError(f"{name} was worked out again")
+
+        monkeypatch.setattr(owner, name, again)
     # nor is the modeler asked again what it told the planner: free distances, fits, rays
     for owner, name in ((geometry, "free_distance"), (geometry, "collides"), (manifold_modeler, "sliding_fit"),
                         (manifold_modeler.ManifoldModeler, "_rays_miss")):

@@ -393,7 +393,25 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]
     tessellation)``: ``depth`` is :func:`~archimedes.modeler.geometry.overlap_depth`
     (``inf`` past the overlap tolerance of ``knowledge_base/tolerances.yaml``), and
     ``tessellation`` says it is within that tolerance or a tiny fraction of the smaller
-    part."""
+    part. They depend only on the geometry: kept in the user's cache
+    (:mod:`archimedes.store`), so that a re-plan does not intersect the parts again."""
+    from .. import store
+
+    key = store.digest("interference/1", store.code_digest("model/loader.py", "model/csg.py", "modeler/geometry.py",
+                                                           "constants.py", "boxes.py"),
+                       knowledge("tolerances"), store.geometry_digest(asm))
+    kept = store.read("interference", key)
+    if isinstance(kept, list):
+        try:
+            return [(str(a), str(b), float(v), float(d), bool(t)) for a, b, v, d, t in kept]
+        except (TypeError, ValueError):
+            pass                                      # an entry that cannot be read: a miss
+    found = _interpenetrations(asm)
+    store.write("interference", key, [list(x) for x in found])
+    return found
+
+
+def _interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]]:
     from ..modeler.geometry import overlap_depth
 
     limits = model_tolerances()

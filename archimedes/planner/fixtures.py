@@ -104,12 +104,47 @@ def _apply(solid: mf.Manifold, m: np.ndarray) -> mf.Manifold:
     return solid.transform([list(map(float, row)) for row in m[:3, :4]])
 
 
+def _kept(asm, what: str, args: list, design) -> FixtureDesign | None:
+    """``design()``, or the design it gave before for the same assembly geometry,
+    ``what`` and ``args`` and the same code: a fixture depends only on those, and a
+    re-plan after a rule edit designs the same ones (kept in the user's cache,
+    :mod:`archimedes.store`)."""
+    from .. import store
+
+    key = store.digest("fixture/1", what, args, store.code_digest("planner/fixtures.py", "modeler", "model/csg.py"),
+                       store.geometry_digest(asm))
+    kept = store.read("fixtures", key)
+    if isinstance(kept, dict):
+        try:
+            if kept["design"] is None:
+                return None
+            d = kept["design"]
+            return FixtureDesign(str(d["name"]), str(d["kind"]), tuple(float(x) for x in d["up"]),
+                                 {str(k): float(v) for k, v in d["pockets"].items()}, tuple(d["holds"]),
+                                 np.array(d["vertices"], np.float64).reshape(-1, 3),
+                                 np.array(d["faces"], np.int64).reshape(-1, 3), tuple(d["floors"]))
+        except (KeyError, TypeError, ValueError, AttributeError):
+            pass                                      # an entry that cannot be read: a miss
+    found = design()
+    store.write("fixtures", key, {"design": None if found is None else {
+        "name": found.name, "kind": found.kind, "up": list(found.up),
+        "pockets": {k: float(v) for k, v in found.pockets.items()},
+        "holds": list(found.holds), "vertices": np.asarray(found.vertices, np.float64).tolist(),
+        "faces": np.asarray(found.faces, np.int64).tolist(), "floors": list(found.floors)}})
+    return found
+
+
 def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate",
                 floors: tuple[str, ...] = ()) -> FixtureDesign:
     """A nest plate whose top is the support surface at height ``table`` along ``up``,
     pocketed under each part of ``protruding`` (part -> depth below the table): ``MARGIN``
     deeper than the part reaches, or exactly as deep for the parts of ``floors``, which
     stand on the pocket's floor (a shaft that would fall out of the turned work)."""
+    args = [sorted(protruding.items()), [float(x) for x in up], float(table), name, list(floors)]
+    return _kept(asm, "nest", args, lambda: _design_nest(asm, protruding, up, table, name, floors))
+
+
+def _design_nest(asm, protruding, up, table, name, floors) -> FixtureDesign:
     to = _to_frame(up)
     back = np.linalg.inv(to)
     parts = {n: _apply(asm.parts[n].solid, to) for n in asm.names}
@@ -140,6 +175,11 @@ def design_cradle(asm, part: str, up, table: float, name: str | None = None) -> 
     ``MIN_CRADLE_MM`` over the part's foot) where a taller one would cut into another
     part of the assembly (a shaft's head outside a housing's wall); None when even that
     would."""
+    args = [part, [float(x) for x in up], float(table), name]
+    return _kept(asm, "cradle", args, lambda: _design_cradle(asm, part, up, table, name))
+
+
+def _design_cradle(asm, part, up, table, name) -> FixtureDesign | None:
     to = _to_frame(up)
     back = np.linalg.inv(to)
     s = _apply(asm.parts[part].solid, to)

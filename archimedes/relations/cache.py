@@ -19,46 +19,20 @@ written anew: the cache is never a reason for a run to fail.
 
 from __future__ import annotations
 
-import hashlib
-import json
-import os
-from contextvars import ContextVar
-from functools import lru_cache
-from pathlib import Path
 
 import networkx as nx
-import numpy as np
 
-from ..errors import ArchimedesError
-from ..fileio import atomic_write
+from .. import store
 from ..modeler.protocol import Contact
+from ..store import ENABLED, enabled  # noqa: F401  (the switch of --no-cache, and whether it is on)
 
-SCHEMA = "archimedes.relations-cache/2"
+SCHEMA = "archimedes.relations-cache/3"
 LIMIT_BYTES = 256 * 2**20
-ENABLED = ContextVar("relations_cache", default=True)       # --no-cache sets it off
+KIND = "relations"
 
 
-def folder() -> Path:
-    root = os.environ.get("ARCHIMEDES_CACHE_DIR") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "archimedes")
-    return Path(root) / "relations"
-
-
-def enabled() -> bool:
-    return ENABLED.get() and os.environ.get("ARCHIMEDES_NO_CACHE", "") in ("", "0")
-
-
-@lru_cache(maxsize=None)
-def _code_digest() -> str:
-    """The source of everything the relations are computed by: a change to it is a miss."""
-    here = Path(__file__).resolve().parent.parent
-    h = hashlib.sha256()
-    for sub in ("relations", "modeler"):
-        for p in sorted((here / sub).glob("*.py")):
-            h.update(p.name.encode() + b"\0" + p.read_bytes())
-    for p in ("constants.py", "boxes.py", "transforms.py", "model/assembly.py"):
-        h.update(p.encode() + b"\0" + (here / p).read_bytes())
-    return h.hexdigest()
+def folder():
+    return store.root() / KIND
 
 
 def key(asm, modeler) -> str:
@@ -67,19 +41,12 @@ def key(asm, modeler) -> str:
     from .. import __version__
     from ..resources import knowledge
 
-    h = hashlib.sha256()
-    h.update(json.dumps([SCHEMA, __version__, _code_digest(), type(modeler).__name__,
-                         knowledge("tolerances"), knowledge("materials"), knowledge("categories")],
-                        sort_keys=True, default=str).encode())
-    for name in asm.names:
-        p = asm.parts[name]
-        h.update(json.dumps([name, p.material, p.category]).encode())
-        h.update(np.ascontiguousarray(p.design_vertices, np.float64).tobytes())
-        h.update(np.ascontiguousarray(p.faces, np.int64).tobytes())
-    return h.hexdigest()
+    return store.digest(SCHEMA, __version__, type(modeler).__name__,
+                        store.code_digest("relations", "modeler", "constants.py", "boxes.py", "transforms.py",
+                                          "model/assembly.py"),
+                        knowledge("tolerances"), knowledge("materials"), knowledge("categories"),
+                        store.geometry_digest(asm))
 
-
-# --- the relations as plain data, every order kept -------------------------------------
 
 def _graph_data(g) -> dict:
     return {"nodes": list(g.nodes), "edges": [list(e) for e in g.edges]}
@@ -143,18 +110,16 @@ def load(data: dict, asm, modeler):
 
 def get(digest: str, asm, modeler):
     """The cached relations, or ``None`` (a miss, or an entry that cannot be read)."""
-    path = folder() / f"{digest}.json"
+    data = store.read(KIND, digest)
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-        if data.get("schema") != SCHEMA or data.get("assembly") != asm.name:
+        if data is None or data.get("schema") != SCHEMA or data.get("assembly") != asm.name:
             return None
         rel = load(data, asm, modeler)
         if data.get("answers") and hasattr(modeler, "learn"):
             modeler.learn(data["answers"])
         _known[digest] = _count(data.get("answers"))
-        os.utime(path)                       # recently used
         return rel
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+    except (ValueError, KeyError, TypeError, AttributeError):
         return None
 
 
@@ -176,19 +141,8 @@ def remember(rel, modeler) -> None:
 
 
 def put(digest: str, rel, modeler=None) -> None:
-    """Store the relations (and the modeler's answers), then trim the folder to its
-    limit (oldest use first). A folder that cannot be written is no error: the next run
-    computes them again."""
-    try:
-        data = dump(rel, modeler)
-        atomic_write(folder() / f"{digest}.json", json.dumps(data, separators=(",", ":")))
-        _known[digest] = _count(data["answers"])
-        entries = sorted(folder().glob("*.json"), key=lambda p: p.stat().st_mtime)
-        total = sum(p.stat().st_size for p in entries)
-        for p in entries:
-            if total <= LIMIT_BYTES:
-                break
-            total -= p.stat().st_size
-            p.unlink(missing_ok=True)
-    except (OSError, ArchimedesError):          # a cache that cannot be written is only slower
-        pass
+    """Store the relations (and the modeler's answers); the folder is trimmed to
+    :data:`LIMIT_BYTES`."""
+    data = dump(rel, modeler)
+    store.write(KIND, digest, data, LIMIT_BYTES)
+    _known[digest] = _count(data["answers"])
