@@ -397,6 +397,8 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]
     (:mod:`archimedes.store`), so that a re-plan does not intersect the parts again."""
     from .. import store
 
+    if not store.enabled():
+        return _interpenetrations(asm)
     key = store.digest("interference/1", store.code_digest("model/loader.py", "model/csg.py", "modeler/geometry.py",
                                                            "constants.py", "boxes.py"),
                        knowledge("tolerances"), store.geometry_digest(asm))

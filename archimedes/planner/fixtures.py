@@ -111,6 +111,8 @@ def _kept(asm, what: str, args: list, design) -> FixtureDesign | None:
     :mod:`archimedes.store`)."""
     from .. import store
 
+    if not store.enabled():
+        return design()
     key = store.digest("fixture/1", what, args, store.code_digest("planner/fixtures.py", "modeler", "model/csg.py"),
                        store.geometry_digest(asm))
     kept = store.read("fixtures", key)
