@@ -97,3 +97,23 @@ def write(kind: str, key: str, data, limit: int | None = None) -> None:
             p.unlink(missing_ok=True)
     except (OSError, ArchimedesError):
         pass
+
+
+def kept(kind: str, key, compute, to_data=lambda x: x, from_data=lambda x: x):
+    """``compute()``, or what it gave before for the same key: ``key()`` gives the plain
+    data it depends on (called only when the cache is on, as it may hash meshes);
+    ``to_data`` and ``from_data`` turn the value into plain data and back. An entry that
+    ``from_data`` cannot read is a miss."""
+    if not enabled():
+        return compute()
+    name = digest(kind, *key())
+    data = read(kind, name)
+    if data is not None:
+        try:
+            return from_data(data)
+        except (KeyError, TypeError, ValueError, AttributeError):
+            pass
+    value = compute()
+    write(kind, name, to_data(value))
+    return value
+

@@ -397,20 +397,12 @@ def interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]
     (:mod:`archimedes.store`), so that a re-plan does not intersect the parts again."""
     from .. import store
 
-    if not store.enabled():
-        return _interpenetrations(asm)
-    key = store.digest("interference/1", store.code_digest("model/loader.py", "model/csg.py", "modeler/geometry.py",
-                                                           "constants.py", "boxes.py"),
-                       knowledge("tolerances"), store.geometry_digest(asm))
-    kept = store.read("interference", key)
-    if isinstance(kept, list):
-        try:
-            return [(str(a), str(b), float(v), float(d), bool(t)) for a, b, v, d, t in kept]
-        except (TypeError, ValueError):
-            pass                                      # an entry that cannot be read: a miss
-    found = _interpenetrations(asm)
-    store.write("interference", key, [list(x) for x in found])
-    return found
+    def key():
+        return [store.code_digest("model/loader.py", "model/csg.py", "modeler/geometry.py", "constants.py",
+                                  "boxes.py"), knowledge("tolerances"), store.geometry_digest(asm)]
+
+    return store.kept("interference", key, lambda: _interpenetrations(asm), lambda found: [list(x) for x in found],
+                      lambda kept: [(str(a), str(b), float(v), float(d), bool(t)) for a, b, v, d, t in kept])
 
 
 def _interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool]]:

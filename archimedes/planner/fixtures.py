@@ -111,29 +111,27 @@ def _kept(asm, what: str, args: list, design) -> FixtureDesign | None:
     :mod:`archimedes.store`)."""
     from .. import store
 
-    if not store.enabled():
-        return design()
-    key = store.digest("fixture/1", what, args, store.code_digest("planner/fixtures.py", "modeler", "model/csg.py"),
-                       store.geometry_digest(asm))
-    kept = store.read("fixtures", key)
-    if isinstance(kept, dict):
-        try:
-            if kept["design"] is None:
-                return None
-            d = kept["design"]
-            return FixtureDesign(str(d["name"]), str(d["kind"]), tuple(float(x) for x in d["up"]),
-                                 {str(k): float(v) for k, v in d["pockets"].items()}, tuple(d["holds"]),
-                                 np.array(d["vertices"], np.float64).reshape(-1, 3),
-                                 np.array(d["faces"], np.int64).reshape(-1, 3), tuple(d["floors"]))
-        except (KeyError, TypeError, ValueError, AttributeError):
-            pass                                      # an entry that cannot be read: a miss
-    found = design()
-    store.write("fixtures", key, {"design": None if found is None else {
-        "name": found.name, "kind": found.kind, "up": list(found.up),
-        "pockets": {k: float(v) for k, v in found.pockets.items()},
-        "holds": list(found.holds), "vertices": np.asarray(found.vertices, np.float64).tolist(),
-        "faces": np.asarray(found.faces, np.int64).tolist(), "floors": list(found.floors)}})
-    return found
+    def key():
+        return [what, args, store.code_digest("planner/fixtures.py", "modeler", "model/csg.py"),
+                store.geometry_digest(asm)]
+
+    def to_data(found):
+        return {"design": None if found is None else {
+            "name": found.name, "kind": found.kind, "up": list(found.up),
+            "pockets": {k: float(v) for k, v in found.pockets.items()}, "holds": list(found.holds),
+            "vertices": np.asarray(found.vertices, np.float64).tolist(),
+            "faces": np.asarray(found.faces, np.int64).tolist(), "floors": list(found.floors)}}
+
+    def from_data(kept):
+        d = kept["design"]
+        if d is None:
+            return None
+        return FixtureDesign(str(d["name"]), str(d["kind"]), tuple(float(x) for x in d["up"]),
+                             {str(k): float(v) for k, v in d["pockets"].items()}, tuple(d["holds"]),
+                             np.array(d["vertices"], np.float64).reshape(-1, 3),
+                             np.array(d["faces"], np.int64).reshape(-1, 3), tuple(d["floors"]))
+
+    return store.kept("fixtures", key, design, to_data, from_data)
 
 
 def design_nest(asm, protruding: dict[str, float], up, table: float, name: str = "nest_plate",
