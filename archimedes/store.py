@@ -1,7 +1,7 @@
 """The user's cache folder: what depends only on the geometry, kept by a digest of it.
 
 Each kind of entry has a folder of its own (``relations/``, ``interference/``,
-``fixtures/``) under ``$ARCHIMEDES_CACHE_DIR``, else ``$XDG_CACHE_HOME/archimedes``, else
+``fixtures/``, ``vhacd/``) under ``$ARCHIMEDES_CACHE_DIR``, else ``$XDG_CACHE_HOME/archimedes``, else
 ``~/.cache/archimedes``, and a size limit: past it the least recently used entries go.
 ``--no-cache`` (any command), or ``ARCHIMEDES_NO_CACHE=1``, neither reads nor writes it.
 An entry that cannot be read is a miss and is written anew: the cache is never a reason

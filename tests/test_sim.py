@@ -341,11 +341,12 @@ def test_the_vision_correction_matches_the_compile_time_fit():
     assert (x, y, z, yaw) == pytest.approx((10.3, 19.8, 5.0, 1.5), abs=1e-9)
 
 
-def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp_path):
+def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp_path, monkeypatch):
     import trimesh
     from scipy.spatial import Delaunay
 
     from archimedes.model.csg import arrays_to_manifold
+    from archimedes.sim import shapes
     from archimedes.sim.shapes import convex_pieces
 
     ring = trimesh.creation.torus(10, 3)
@@ -354,6 +355,24 @@ def test_a_shape_that_is_no_stack_of_prisms_goes_to_vhacd_and_keeps_its_hole(tmp
     assert pieces.method == "vhacd" and len(pieces.hulls) >= 4
     centre = np.zeros((1, 3))               # the middle of the hole is in no piece
     assert all(Delaunay(h).find_simplex(centre)[0] < 0 for h in pieces.hulls)
+
+    # the same mesh again: V-HACD's pieces come from the cache, bit for bit; one
+    # vertex moved is another mesh, and runs V-HACD
+    class Ran(Exception):
+        pass
+
+    class NoVhacd:
+        def vhacd(self, *args, **kwargs):
+            raise Ran
+
+    monkeypatch.setattr(shapes, "pybullet", NoVhacd)
+    again = convex_pieces(v, f, np.zeros(3), arrays_to_manifold(v, f), tmp_path)
+    assert len(again.hulls) == len(pieces.hulls)
+    assert all(np.array_equal(a, b) for a, b in zip(again.hulls, pieces.hulls))
+    moved = v.copy()
+    moved[0, 2] += 0.01
+    with pytest.raises(Ran):
+        convex_pieces(moved, f, np.zeros(3), arrays_to_manifold(moved, f), tmp_path)
 
 
 def test_a_real_socket_is_cut_in_slabs_at_its_slots_floor(tmp_path):

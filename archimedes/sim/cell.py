@@ -45,12 +45,14 @@ S = 0.1                    # cm per mm
 G = 9810.0 * S             # gravity, cm/s^2
 NEWTON = 1e5               # g cm / s^2 per newton
 DT = 1.0 / 400.0           # physics step, s
+SOLVER_ITERATIONS = 60     # 30 let 00768's socket creep in the tray, out of the gripper's reach
 MAX_JOINT_STEP_DEG = 5.0   # a six-axis joint turning more than this in one step: a singularity
 FIT_FRICTION = 0.3         # friction coefficient along a fit whose axis lies within 60 deg of level
 INERTIA_FLOOR = 2.0        # g mm^2, see Cell._inertia_floor
 ENGAGE_ABOVE_MM = 0.5      # a peg this close above its hole's mouth engages (a decomposed hull
                            # may stand proud of the mesh by a tenth of a mm and touch first)
 PASSING = 0.05             # of the smaller piece: less in common is a seat touching, not a pass
+STILL_MM_S, STILL_DEG_S = 1.0, 0.5   # a part slower than both is at rest (Cell._rest_still)
 GRIP_FORCE_N = 40.0        # what the tool's hold can exert before the part lags behind
 
 
@@ -152,7 +154,9 @@ class Cell:
         self._frames: dict[str, tuple] = {}     # each part's body matrix and design frame, until the world changes
         p.resetSimulation(physicsClientId=self.cid)
         p.setGravity(0, 0, -G, physicsClientId=self.cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=60, physicsClientId=self.cid)
+        # pyramid friction, not cones: the cones' rows took a fifth of the time
+        p.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=SOLVER_ITERATIONS, enableConeFriction=0,
+                                    physicsClientId=self.cid)
         self._build_static()
         self._build_parts()
         self._build_robot()
@@ -693,6 +697,7 @@ class Cell:
         tcp_from_body = np.linalg.inv(self._tcp_matrix()) @ m
         p = self.p
         body = self.parts[name].body
+        self._rest_still(n for n in self.parts if n != name)
         self._call(p.changeDynamics, body, -1, activationState=p.ACTIVATION_STATE_WAKE_UP)
         cons = self._call(p.createConstraint, body, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
                           (m[:3, 3] * S).tolist(), childFrameOrientation=_quat(m[:3, :3]))
@@ -710,12 +715,20 @@ class Cell:
             self._grip_points[name] = apply(np.linalg.inv(tray), top[None])[0]
         return self._grip_points[name]
 
-    def rest(self, names):
-        """Let settled parts sleep (Bullet's deactivation), as an assembly at rest does:
-        a redundant set of fit joints otherwise lets it creep by numerical drift. A part
-        that touches them, or a joint to a moving part, wakes them."""
+    def _rest_still(self, names):
+        """Let the parts among ``names`` that are at rest sleep (Bullet's deactivation),
+        as the tool takes the next part: an assembly whose fit joints tie it into one
+        island otherwise stays awake through a multi-insert, the robot's trips to the
+        tray included, since Bullet waits 2 s of stillness first, and is solved at
+        every step for nothing. At rest is under ``STILL_MM_S`` and ``STILL_DEG_S``, a
+        tenth of Bullet's own thresholds or less: a part still settling or toppling
+        stays awake. A sleeping part wakes when anything awake touches it."""
+        p = self.p
         for n in names:
-            self._call(self.p.changeDynamics, self.parts[n].body, -1, activationState=self.p.ACTIVATION_STATE_SLEEP)
+            body = self.parts[n].body
+            lin, ang = self._call(p.getBaseVelocity, body)
+            if math.hypot(*lin) / S < STILL_MM_S and math.degrees(math.hypot(*ang)) < STILL_DEG_S:
+                self._call(p.changeDynamics, body, -1, activationState=p.ACTIVATION_STATE_SLEEP)
 
     def release(self) -> str:
         if not self.held:

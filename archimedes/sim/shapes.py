@@ -383,17 +383,41 @@ def _convex(ring: np.ndarray, tol: float = 0.0) -> bool:
     return bool(np.max(depth) <= tol)
 
 
+VHACD = {"resolution": 400000, "concavity": 0.0005}
+
+
 def _vhacd(mesh, work_dir) -> list[np.ndarray]:
-    """pybullet's V-HACD, through files in ``work_dir``."""
-    p = pybullet()
-    src, dst = work_dir / "vhacd_in.obj", work_dir / "vhacd_out.obj"
-    mesh.export(src)
-    with quiet_stdout():
-        p.vhacd(str(src), str(dst), str(work_dir / "vhacd.log"), resolution=400000, concavity=0.0005)
-    hulls: list[list[list[float]]] = []
-    for line in dst.read_text().splitlines():        # one "o convex_k" object a hull
-        if line.startswith("o "):
-            hulls.append([])
-        elif line.startswith("v ") and hulls:
-            hulls[-1].append([float(x) for x in line.split()[1:4]])
-    return [np.asarray(h) for h in hulls if len(h) >= 4]
+    """pybullet's V-HACD, through files in ``work_dir``; what it gave before for the
+    same input file, parameters and pybullet is kept in the user's cache
+    (:mod:`archimedes.store`): at this resolution it takes 3 to 10 s a piece, most of a
+    real pair's simulation."""
+    from importlib.metadata import version
+
+    from .. import store
+
+    text = mesh.export(file_type="obj")            # what V-HACD reads, byte for byte
+
+    def compute() -> list[np.ndarray]:
+        p = pybullet()
+        src, dst = work_dir / "vhacd_in.obj", work_dir / "vhacd_out.obj"
+        src.write_text(text, encoding="utf-8")
+        with quiet_stdout():
+            p.vhacd(str(src), str(dst), str(work_dir / "vhacd.log"), **VHACD)
+        hulls: list[list[list[float]]] = []
+        for line in dst.read_text().splitlines():        # one "o convex_k" object a hull
+            if line.startswith("o "):
+                hulls.append([])
+            elif line.startswith("v ") and hulls:
+                hulls[-1].append([float(x) for x in line.split()[1:4]])
+        return [np.asarray(h) for h in hulls if len(h) >= 4]
+
+    def from_data(data) -> list[np.ndarray]:
+        hulls = [np.asarray(h, float) for h in data]
+        if any(h.ndim != 2 or h.shape[1] != 3 or len(h) < 4 for h in hulls):
+            raise ValueError("not a list of hulls")
+        return hulls
+
+    def key():
+        return [VHACD, version("pybullet"), store.digest(text)]
+
+    return store.kept("vhacd", key, compute, lambda hulls: [h.tolist() for h in hulls], from_data)
