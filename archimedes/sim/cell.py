@@ -720,9 +720,10 @@ class Cell:
         as the tool takes the next part: an assembly whose fit joints tie it into one
         island otherwise stays awake through a multi-insert, the robot's trips to the
         tray included, since Bullet waits 2 s of stillness first, and is solved at
-        every step for nothing. At rest is under ``STILL_MM_S`` and ``STILL_DEG_S``, a
-        tenth of Bullet's own thresholds or less: a part still settling or toppling
-        stays awake. A sleeping part wakes when anything awake touches it."""
+        every step for nothing. At rest is under ``STILL_MM_S`` and ``STILL_DEG_S``,
+        an eighth of Bullet's own thresholds (8 mm/s and 57 deg/s) or less: a part
+        still settling or toppling stays awake. A sleeping part wakes when anything
+        awake touches it."""
         p = self.p
         for n in names:
             body = self.parts[n].body
