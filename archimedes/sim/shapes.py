@@ -388,7 +388,7 @@ VHACD = {"resolution": 400000, "concavity": 0.0005}
 
 def _vhacd(mesh, work_dir) -> list[np.ndarray]:
     """pybullet's V-HACD, through files in ``work_dir``; what it gave before for the
-    same input file, parameters and pybullet is kept in the user's cache
+    same input file, parameters, pybullet and code is kept in the user's cache
     (:mod:`archimedes.store`): at this resolution it takes 3 to 10 s a piece, most of a
     real pair's simulation."""
     from importlib.metadata import version
@@ -418,6 +418,6 @@ def _vhacd(mesh, work_dir) -> list[np.ndarray]:
         return hulls
 
     def key():
-        return [VHACD, version("pybullet"), store.digest(text)]
+        return [VHACD, version("pybullet"), store.code_digest("sim/shapes.py"), store.digest(text)]
 
     return store.kept("vhacd", key, compute, lambda hulls: [h.tolist() for h in hulls], from_data)
