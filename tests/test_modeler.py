@@ -454,3 +454,37 @@ def test_the_bounding_sphere_is_the_smallest_that_holds_every_point(seed):
         c, r = bounding_sphere(pts)
         assert np.linalg.norm(pts - c, axis=1).max() <= r + 1e-12
         assert r == pytest.approx(_smallest_sphere_by_brute_force(pts), rel=1e-7, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "stack_12"])
+def test_fits_dismissed_by_their_boxes_are_those_the_height_fields_dismiss(name, monkeypatch):
+    """The fits' box test (issue 21): every pair near enough to guide, along each axis,
+    has the same fit (or none) whether or not the pairs whose shifted boxes never meet
+    are dismissed before their height fields are rasterised; and some are."""
+    import archimedes.modeler.fits as fits
+    from archimedes.constants import model_tolerances
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    asm = assembly_from_spec(FAMILIES["stack"](12), name) if name == "stack_12" else load_assembly(name)
+    limits = model_tolerances()
+    axes = [tuple(float(x) for x in s * np.eye(3)[i]) for i in range(3) for s in (1, -1)]
+    pairs = [(a, b, d) for a in asm.names for b in sorted(asm.fit_mates(a, limits)) for d in axes]
+    dismissed = []
+    boxed = fits._may_be_guided
+
+    def counted(*args):
+        guided = boxed(*args)
+        dismissed.append(not guided)
+        return guided
+
+    def every_fit():
+        m = ManifoldModeler(asm)
+        return [m.fit(a, b, d) for a, b, d in pairs]
+
+    monkeypatch.setattr(fits, "_may_be_guided", counted)
+    with_boxes = every_fit()
+    monkeypatch.setattr(fits, "_may_be_guided", lambda *_: True)
+    without = every_fit()
+    assert with_boxes == without
+    assert any(dismissed) and any(f is not None for f in with_boxes)

@@ -185,6 +185,77 @@ def test_the_bound_cuts_the_search_but_never_a_cheaper_plan(name, monkeypatch):
     assert bounded["nodes"] < unbounded["nodes"]
 
 
+# three identical pins and a thicker post through a plate, all standing on a base: the
+# pins go in in any order, before the plate or after it
+PINS_AND_POST = """
+  - {name: base, shape: {stepped_cylinder: [[30, 2]]}}
+  - {name: plate, shape: {stepped_cylinder: [[30, 2]], holes: [{diameter: 2.04, at: [8, 0]},
+      {diameter: 2.04, at: [-4, 6.9282]}, {diameter: 2.04, at: [-4, -6.9282]}, {diameter: 3.04, at: [0, 0]}]},
+     pose: {translate: [0, 0, 2]}}
+  - {name: pin_a, shape: {stepped_cylinder: [[2.0, 4]]}, pose: {translate: [8, 0, 2]}}
+  - {name: pin_b, shape: {stepped_cylinder: [[2.0, 4]]}, pose: {translate: [-4, 6.9282, 2]}}
+  - {name: pin_c, shape: {stepped_cylinder: [[2.0, 4]]}, pose: {translate: [-4, -6.9282, 2]}}
+  - {name: post, shape: {stepped_cylinder: [[3.0, 4]]}, pose: {translate: [0, 0, 2]}}
+"""
+
+
+def test_interchangeable_parts_cut_the_search_but_never_a_cheaper_plan(write, monkeypatch):
+    """Interchangeable parts (issue 21): one of them is tried as the next step for all,
+    and a search state counts them rather than naming them, so a permutation of their
+    names is not searched again. Searches that run to the end find the same cheapest
+    plan with them and with every part its own, in fewer steps."""
+    from archimedes.planner.search import Controller
+
+    path = write("pins/assembly.yaml", "units: mm\nparts:" + PINS_AND_POST)
+    counted = plan_assembly(load_assembly(path), budget=100_000).search
+    monkeypatch.setattr(Controller, "_interchangeable", lambda self, item, alike: item)
+    named = plan_assembly(load_assembly(path), budget=100_000).search
+    assert counted["exhaustive"] and named["exhaustive"]
+    assert (counted["best_cost"], counted["sequence"]) == (named["best_cost"], named["sequence"])
+    assert counted["nodes"] < named["nodes"]
+
+
+@pytest.mark.parametrize("name", ["shaft_housing", "stack_12"])
+def test_no_fit_is_worked_out_along_a_way_the_mate_blocks(name, monkeypatch):
+    """The state facts' fits (issue 21): a part its mate blocks along a direction is in
+    no sliding fit with it along that direction, so the search does not ask the modeler;
+    and the modeler, asked afterwards, finds no fit there either."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.planner.planning import _controller
+
+    asm = assembly_from_spec(FAMILIES["stack"](12), name) if name == "stack_12" else load_assembly(name)
+    asked = set()
+    fit = ManifoldModeler.fit
+
+    def recorded(self, a, b, d):
+        asked.add((a, b, tuple(d)))
+        return fit(self, a, b, d)
+
+    monkeypatch.setattr(ManifoldModeler, "fit", recorded)
+    ctl, rel, modeler = _controller(asm, load_params(), (), (), 150)
+    assert ctl.ladder().sequence is not None
+    blocked = [key for key in ctl.ev.state._fits if rel.oracle.blocked(*key)]
+    assert blocked and not asked.intersection(blocked)
+    assert all(fit(modeler, *key) is None for key in blocked)
+
+
+def test_identical_parts_turned_differently_are_not_interchangeable():
+    """A block's top pin and its side pins are the same part with the same place in the
+    order, but they come in along different directions: trying one as the next step
+    does not stand for trying the others."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.planner.planning import _controller
+
+    asm = assembly_from_spec(FAMILIES["multi"](8), "multi_8")
+    ctl, _, _ = _controller(asm, load_params(), (), (), 10)
+    alike = ("same signature", frozenset({"block_0"}), frozenset())
+    kinds = {side: ctl._interchangeable(f"pin_0_{side}", alike) for side in ("top", "left", "right")}
+    assert len(set(kinds.values())) == 3
+    assert ctl._interchangeable("pin_1_top", alike) == kinds["top"]
+
+
 # two identical bars 40 x 4 mm, the second turned 45 degrees about z: across the design
 # frame's axes the first is 4 mm wide (the gripper takes it), the second 31 mm (it does not)
 TURNED_BARS = {"units": "mm", "parts": [

@@ -235,12 +235,16 @@ class StateFacts:
 
     def fits(self, p: str, others, way_out) -> list:
         """The sliding fits of ``p`` in (or around) the parts ``others`` that are near it,
-        when it leaves along ``way_out`` (the modeler's :meth:`fit` query)."""
+        when it leaves along ``way_out`` (the modeler's :meth:`fit` query). A part that
+        ``q`` blocks along ``way_out`` (the relations' exact answer) does not leave it
+        that way, so it slides in no fit with it (the fit's height fields, which cost
+        more, would say so too)."""
         out = []
         for q in sorted(self._near(p).intersection(others)):
             key = (p, q, tuple(way_out))
             if key not in self._fits:
-                self._fits[key] = self.modeler.fit(p, q, way_out)
+                blocked = self.rel.oracle.blocked(p, q, way_out)
+                self._fits[key] = None if blocked else self.modeler.fit(p, q, way_out)
             if self._fits[key] is not None:
                 out.append(self._fits[key])
         return out

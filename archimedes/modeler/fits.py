@@ -84,6 +84,22 @@ def _shifted_exit(top_b: np.ndarray, bottom_a: np.ndarray, di: int, dj: int) -> 
     return float(diff.max()) if len(diff) else -np.inf
 
 
+def _may_be_guided(alo, ahi, blo, bhi, lines, h: float) -> bool:
+    """Whether A, shifted both ways along one of the ``lines`` (pixel offsets of pitch
+    ``h``), could meet B each way, from their boxes across ``d`` (``alo``, ``ahi`` for
+    A, ``blo``, ``bhi`` for B). The height fields hold values only at pixel centres in
+    each solid's shadow (A's box holds that of A eroded), so a shifted A meets B only
+    where its box, shifted, meets B's: a pair for which this is false is not in a fit,
+    and is dismissed without rasterising (most pairs near each other are not in one)."""
+    eps = 1e-9 * (1.0 + float(np.max(np.abs(np.r_[alo, ahi, blo, bhi]))))
+
+    def meets(di: int, dj: int) -> bool:
+        shift = np.array([di, dj], float) * h
+        return bool(np.all(np.maximum(alo + shift, blo) <= np.minimum(ahi + shift, bhi) + eps))
+
+    return any(meets(*one) and meets(*other) for one, other in lines)
+
+
 def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit | None:
     """A's sliding fit in B along A's removal direction ``d`` (see the module docstring),
     or ``None``: A does not leave B along ``d``, or it is not guided for at least
@@ -93,7 +109,6 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
     pa, pb = np.asarray(va, float) @ frame, np.asarray(vb, float) @ frame
     if pb[:, 2].max() - pa[:, 2].min() < limits.min_engagement_mm:
         return None                                   # B ends below the least engagement
-    pa_in = shrink(pa, fa, limits.overlap_mm) if limits.overlap_mm > 0 else pa
     width = float(np.min(np.ptp(pa[:, :2], axis=0)))
     s = max(limits.lateral_mm, limits.lateral_fraction * width)
     lo = pa[:, :2].min(axis=0) - s - limits.pitch_mm
@@ -102,6 +117,11 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
     if np.any(np.maximum(lo, blo) > np.minimum(hi, bhi)):
         return None                                   # B is nowhere across A's shadow
     h = max(limits.pitch_mm, float(np.sqrt(np.prod(hi - lo) / MAX_CELLS)), s / 64)
+    k = int(np.ceil(s / h))
+    kd = int(np.ceil(s / h / np.sqrt(2)))
+    lines = [((k, 0), (-k, 0)), ((0, k), (0, -k)), ((kd, kd), (-kd, -kd)), ((kd, -kd), (-kd, kd))]
+    if not _may_be_guided(pa[:, :2].min(axis=0), pa[:, :2].max(axis=0), blo, bhi, lines, h):
+        return None                                   # free sideways both ways on every line
     shape = np.ceil((hi - lo) / h).astype(np.int64)
     # only the window over B's shadow, widened by the largest shift (k h < s + h), is ever
     # compared: a hub over a pin rasterises the pin's neighbourhood, not the whole hub
@@ -111,13 +131,11 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
         return None
     window = dict(start=tuple(int(x) for x in start), shape=tuple(int(x) for x in stop - start))
     ta, tb = triangles(pa, fa), triangles(pb, fb)
+    pa_in = shrink(pa, fa, limits.overlap_mm) if limits.overlap_mm > 0 else pa
     bottom_a = envelope(triangles(pa_in, fa), lo[0], lo[1], h, upper=False, **window)
     top_b = envelope(tb, lo[0], lo[1], h, upper=True, **window)
     if _shifted_exit(top_b, bottom_a, 0, 0) > gap:
         return None                                   # B lies above A somewhere: not removable
-    k = int(np.ceil(s / h))
-    kd = int(np.ceil(s / h / np.sqrt(2)))
-    lines = [((k, 0), (-k, 0)), ((0, k), (0, -k)), ((kd, kd), (-kd, -kd)), ((kd, -kd), (-kd, kd))]
     exits = [[_shifted_exit(top_b, bottom_a, i, j) for i, j in line] for line in lines]
     if not any(min(pair) >= limits.min_engagement_mm for pair in exits):
         return None                                   # free sideways both ways on every line

@@ -109,6 +109,15 @@ class Controller:
             rank[f"weld:{w.name}"] = max(rank[p] for p in w.parts) + 0.5
         return rank
 
+    def _interchangeable(self, item: str, alike: tuple):
+        """What ``item`` shares with the items that can stand for it in a search state:
+        identical parts (``alike``: the signature and the items before and after it in
+        the order) turned the same way in the design (a pin from above and one from the
+        side are not interchangeable); a weld is its own."""
+        if item not in self.signature:
+            return item
+        return alike, (np.round(self.asm.parts[item].world_from_part[:3, :3], 6) + 0.0).tobytes()
+
     @staticmethod
     def _standing_on(fixtures, orientation: str, turns) -> tuple:
         """The fixtures of the orientations a plan stands in: its own and those it turns
@@ -170,20 +179,24 @@ class Controller:
 
         before = {x: frozenset(order.predecessors(x)) for x in self.items}
         successors = {x: frozenset(order.successors(x)) for x in self.items}
-        alike = {x: (self.signature.get(x, x), before[x], successors[x]) for x in self.items}
+        # interchangeable items (identical parts turned alike, with the same place in the
+        # order) stand for one another: trying one of them as the next step stands for
+        # trying all, and a state names the items placed up to them, so that the search
+        # does not explore a state again as a permutation of their names. Each item has
+        # its class (a number), and the state holds (class, n) for the n-th of a class.
+        classes: dict = {}
+        class_of = {x: classes.setdefault(self._interchangeable(x, (self.signature.get(x), before[x], successors[x])),
+                                          len(classes)) for x in self.items}
+        in_state: dict[int, int] = {}       # how many of each class the path has placed
 
         def candidates(prefix, placed):
             ready = [x for x in self.items if x not in placed and before[x] <= placed]
             ready.sort(key=lambda x: (rank[x] + hint.get(x, 0.0), x))
-            # identical parts with the same place in the order are interchangeable:
-            # trying one of them stands for trying all
             seen, out_ = set(), []
             for x in ready:
-                key = alike[x]
-                if x in self.signature and key in seen:
-                    continue
-                seen.add(key)
-                out_.append(x)
+                if class_of[x] not in seen:
+                    seen.add(class_of[x])
+                    out_.append(x)
             return out_
 
         ops: list[dict] = []        # the operator of each accepted step of the prefix
@@ -224,15 +237,18 @@ class Controller:
                 elif r["kind"] == "latest" and r["target"]:
                     hint[r["target"]] = hint.get(r["target"], 0.0) + 1000.0
 
-        def extend(prefix, placed, x, result, now) -> bool:
+        def extend(prefix, placed, state, x, result, now) -> bool:
             ops.append(dict(result.operator or {"kind": "place", "parts": (x,)}, orientation=now))
             taken.append(result)
-            found = dfs(prefix + [x], placed | {x}, now)
+            c = class_of[x]
+            in_state[c] = n = in_state.get(c, 0) + 1
+            found = dfs(prefix + [x], placed | {x}, state | {(c, n)}, now)
+            in_state[c] = n - 1
             taken.pop()
             ops.pop()
             return found
 
-        def dfs(prefix: list[str], placed: frozenset, now: str) -> bool:
+        def dfs(prefix: list[str], placed: frozenset, state: frozenset, now: str) -> bool:
             if len(prefix) == len(self.items):
                 cost = self.cost_fn(list(ops), orientation, self._standing_on(fixtures, orientation, turns))
                 out.solutions += 1
@@ -244,7 +260,7 @@ class Controller:
                     out.turns = list(turns)
                     best_steps[:] = [] if turns else taken
                 return True
-            key = (prefix[0] if prefix else None, placed, now)
+            key = (class_of[prefix[0]] if prefix else None, state, now)
             if key in failed:
                 return False
             # branch and bound (the cost model's ``least``): a prefix that cannot end below
@@ -261,7 +277,10 @@ class Controller:
                 # the next one joins it in a multi-operator), and on whether a turn came
                 # after it (then none does)
                 last = next((op for op in reversed(ops) if op["kind"] != "reorient"), {})
-                bounded_key = (key, ops[-1]["kind"] == "reorient", last.get("kind"), tuple(last.get("parts", ())),
+                # (a multi-operator goes on as its single one does, and its parts count
+                # by their kind, as the state's do)
+                bounded_key = (key, ops[-1]["kind"] == "reorient", last.get("kind", "").removeprefix("multi-"),
+                               tuple(sorted({class_of.get(p, -1) for p in last.get("parts", ())})),
                                last.get("direction"), last.get("orientation"), tuple(sorted({t[1] for t in turns})))
                 if bound is not None and ((out.sequence is not None and bound >= out.best_cost - 1e-9)
                                           or bound >= bounded.get(bounded_key, np.inf) - 1e-9):
@@ -278,7 +297,7 @@ class Controller:
                 out.nodes += 1
                 step = ev.check_step(prefix, x, now, layers())
                 if step.feasible:
-                    found = extend(prefix, placed, x, step, now) or found
+                    found = extend(prefix, placed, state, x, step, now) or found
                     continue
                 note(step, now)
                 # the rules may ask to turn the work first, so that x comes in from above
@@ -304,7 +323,7 @@ class Controller:
                         ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
                                     "orientation": to, "from": now})
                         turns.append((len(prefix), to, why))
-                    found = extend(prefix, placed, x, after, to) or found
+                    found = extend(prefix, placed, state, x, after, to) or found
                     turns.pop()
                     if first:
                         ops[0], taken[0] = base_op, base_step
@@ -317,7 +336,7 @@ class Controller:
             return found
 
         try:
-            dfs([], frozenset(), orientation)
+            dfs([], frozenset(), frozenset(), orientation)
         except Budget:
             pass
         out.seconds = time.monotonic() - start
