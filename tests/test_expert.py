@@ -192,13 +192,13 @@ def test_the_search_judgement_of_a_sequence_is_its_evaluation(wheel, order):
 
 
 @pytest.mark.parametrize("back_to", [3, 4, 7])
-def test_backing_up_past_a_grouped_step_declares_the_earlier_layers_again(wheel, back_to):
+def test_backing_up_past_a_grouped_step_gives_back_what_it_took(wheel, back_to):
     """The operators' grouping modifies the Operator of the pin placed before when the
     next identical pin's layer goes in. A step engine that backs up past that layer
-    declares the earlier one again (issue 21: without it, the search's judgement of the
-    wheel's plan had three of its pins in no step): after judging the whole sequence,
-    a step judged at a shorter prefix and the sequence judged again, the engine says
-    what evaluating the sequence says, fact for fact."""
+    gives the earlier layer its Operator back (issue 21: without it, the search's
+    judgement of the wheel's plan had three of its pins in no step): after judging the
+    whole sequence, a step judged at a shorter prefix and the sequence judged again, the
+    engine says what evaluating the sequence says, fact for fact."""
     ev = evaluator(wheel, disabled=NO_TABLE)
     steps = []
     for k, item in enumerate(GOOD):
@@ -209,6 +209,40 @@ def test_backing_up_past_a_grouped_step_declares_the_earlier_layers_again(wheel,
     assert judged.explain(facts=True) == evaluated.explain(facts=True)
     assert judged.operators == evaluated.operators
     assert [o["parts"] for o in judged.operators if o["kind"] == "multi-insert"] == [tuple(PINS)]
+
+
+@pytest.mark.parametrize("back_to", [3, 4, 5])
+def test_backing_up_inside_a_group_declares_no_earlier_layer_again(wheel, back_to):
+    """Backing up one pin inside the multi-insert of the wheel's pins (issue 21: a
+    search that backtracked inside a group of 50 side pins declared all 50 layers
+    again): the engine holds the facts a fresh engine given the shorter prefix holds,
+    without running the rules on any layer of it again, and judges the next step as
+    that engine does."""
+    def facts(engine):
+        return sorted(repr(sorted((k, v) for k, v in f.as_dict().items() if k != "__factid__"))
+                      for f in engine.facts.values())
+
+    ev = evaluator(wheel, disabled=NO_TABLE)
+    steps = []
+    for k, item in enumerate(GOOD[:back_to + 2]):
+        steps.append(ev.check_step(GOOD[:k], item, "+z", [s.concluded for s in steps]))
+    prefixed = ev._prefix_engine("+z")
+    before = list(prefixed.lost)          # what each layer's run took from the layers before
+    # the last layer declared (a pin) took the Operator of the pin before it
+    assert [owner for owner, _, _ in before[back_to]] == [back_to - 1]
+    layers = [s.concluded for s in steps[:back_to]]
+    runs = []
+    run = prefixed._watched_run
+    prefixed._watched_run = lambda: runs.append(1) or run()
+    prefixed.engine.reset = lambda: runs.append("reset")
+    engine = prefixed.set_prefix(GOOD[:back_to], layers)
+    del prefixed._watched_run, prefixed.engine.reset
+    assert runs == [] and prefixed.lost == before[:back_to]     # no layer kept was run again
+    fresh = evaluator(wheel, disabled=NO_TABLE)
+    fresh_engine = fresh._prefix_engine("+z").set_prefix(GOOD[:back_to], layers)
+    assert facts(engine) == facts(fresh_engine)
+    judged = ev.check_step(GOOD[:back_to], GOOD[back_to], "+z", layers)
+    assert judged == fresh.check_step(GOOD[:back_to], GOOD[back_to], "+z", layers)
 
 
 FORGETFUL = """

@@ -86,13 +86,16 @@ class BaseEngine(KnowledgeEngine):
         self.params = params
         self.firings: list[Firing] = []
         self._current: Firing | None = None
-        self.retracted: list | None = None      # while a list: the ids of the facts retracted
+        self.retracted: list | None = None      # while a list: (id, fact) of the facts retracted
         super().__init__()
 
     def retract(self, idx_or_declared_fact):
         if self.retracted is not None:
             fact = idx_or_declared_fact
-            self.retracted.append(fact if isinstance(fact, int) else fact.get("__factid__"))
+            if isinstance(fact, int):
+                self.retracted.append((fact, self.facts.get(fact)))
+            else:
+                self.retracted.append((fact.get("__factid__"), fact))
         return super().retract(idx_or_declared_fact)
 
     # experta builds its Rete network from get_rules(): disabled rules never enter it

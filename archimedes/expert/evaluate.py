@@ -294,11 +294,14 @@ class Evaluator:
 class _PrefixEngine:
     """An engine holding the static facts and a prefix's facts, one layer an item.
 
-    Backtracking retracts the layers past the prefix kept. A rule that retracts (or
-    modifies) a fact of an earlier layer, as the operators' grouping does when the next
-    identical part is placed, makes that earlier layer depend on the later one: when the
-    later layer goes, the earlier one is declared again too, so that the engine holds
-    exactly what declaring the kept prefix afresh would give."""
+    Backtracking retracts the layers past the prefix kept. A rule may retract (or
+    modify) a fact of an earlier layer, as the operators' grouping does when the next
+    identical part is placed: when the later layer goes, the facts it took from the
+    layers kept are declared again, as copies, in the layer they came from, and the
+    rules' activations on them are dropped, since every one of them fired when the fact
+    was first declared (a layer's run empties the agenda). The engine then holds what
+    declaring the kept prefix afresh would give, but for the ids of those copies; a
+    fact taken from the static facts starts the engine again from them."""
 
     def __init__(self, key, engine, static_facts):
         self.key, self.engine = key, engine          # a reset engine (Evaluator._engine)
@@ -312,28 +315,40 @@ class _PrefixEngine:
         self.engine.run()
         self.items: list[tuple[str, tuple]] = []      # (item, what judging its step concluded) a layer
         self.marks = [self._top()]       # marks[i]: the first fact id of layer i (marks[-1]: past the last)
-        self.low: list[int | None] = []  # per layer: the earliest layer (-1: the static facts) it retracted from
-        self.pending: int | None = None  # the same, for the step judged since the last set_prefix
+        self.lost: list[list] = []       # per layer: (layer, id, fact) of each earlier layer's fact it retracted
+        self.pending: list | None = None  # the same, for the step judged since the last set_prefix (None: none)
 
     def _top(self) -> int:
         return _next_id(self.engine)
 
     def run(self) -> None:
         """Run the rules on a step judged after the prefix (its facts go with the next
-        :meth:`set_prefix`), noting the earliest layer they retracted a fact of."""
-        self.pending = self._watched_run()
+        :meth:`set_prefix`), noting the facts of earlier layers they retracted."""
+        self.pending = self._watched_run() or None
 
-    def _watched_run(self) -> int | None:
-        """Run the rules; the earliest layer (-1: the static facts) of the facts they
-        retracted that were declared before this run, or None."""
+    def _watched_run(self) -> list:
+        """Run the rules; ``(layer, id, fact)`` of each fact they retracted that was
+        declared before this run (layer -1: a static fact)."""
         engine, start = self.engine, self.marks[-1]
         engine.retracted = []
         try:
             engine.run()
         finally:
             gone, engine.retracted = engine.retracted, None
-        owners = [bisect.bisect_right(self.marks, fid) - 1 for fid in gone if fid is not None and fid < start]
-        return min(owners, default=None)
+        return [(bisect.bisect_right(self.marks, fid) - 1, fid, fact) for fid, fact in gone
+                if fid is not None and fid < start]
+
+    def _restore(self, facts: list) -> None:
+        """Declare copies of ``facts`` (retracted from the layers kept, in the order of
+        their ids) and drop the activations on them: each fired when the fact was first
+        declared, before any later layer."""
+        engine = self.engine
+        copies = [engine.declare(f.copy()) for f in facts]
+        added, removed = engine.get_activations()
+        engine.strategy.update_agenda(engine.agenda, added, removed)
+        ids = {c["__factid__"] for c in copies}
+        engine.agenda.activations = [a for a in engine.agenda.activations
+                                     if not any(f.get("__factid__") in ids for f in a.facts)]
 
     def _retract_from(self, mark: int) -> None:
         newest = []
@@ -350,33 +365,32 @@ class _PrefixEngine:
         conclude from those, as :meth:`Evaluator.evaluate` leaves a step."""
         keep = 0
         while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep][0] \
-                and concluded[keep] == self.items[keep][1]:
+                and (concluded[keep] is self.items[keep][1] or concluded[keep] == self.items[keep][1]):
             keep += 1
-        # the layers that go (and the step judged last) may have retracted facts of
-        # earlier ones: those go too, and are declared again
-        while True:
-            touched = [x for x in (self.pending, *self.low[keep:]) if x is not None and x < keep]
-            if not touched:
-                break
-            keep = min(touched)
-            if keep < 0:                 # a static fact: start again from the static facts
-                self.engine.reset()
-                for f in self.static:
-                    self.engine.declare(f.copy())
-                self._start()
-                keep = 0
-                break
+        # what the runs that go (the step judged last, the layers past keep) took from
+        # the layers kept comes back; from the static facts, everything starts again
+        taken = {fid: (owner, fact) for run in (self.pending or (), *self.lost[keep:])
+                 for owner, fid, fact in run if owner < keep}
+        if any(owner < 0 for owner, _ in taken.values()):
+            self.engine.reset()
+            for f in self.static:
+                self.engine.declare(f.copy())
+            self._start()
+            keep, taken = 0, {}
         self._retract_from(self.marks[keep])
-        del self.items[keep:], self.marks[keep + 1:], self.low[keep:]
+        del self.items[keep:], self.marks[keep + 1:], self.lost[keep:]
         self.pending = None
         engine = self.engine
+        if taken:
+            self._restore([fact for _, (_, fact) in sorted(taken.items())])
+            self.marks[keep] = self._top()
         for step in range(keep, len(prefix)):
             x = prefix[step]
             layer = [f.copy() for f in concluded[step]] + [Placed(item=x, step=step, after=step - 1)]
             if x.startswith("weld:"):
                 layer.append(Welded(weld=x[5:]))
             engine.declare(*layer)
-            self.low.append(self._watched_run())
+            self.lost.append(self._watched_run())
             self.items.append((x, concluded[step]))
             self.marks.append(self._top())
         engine.firings = []
