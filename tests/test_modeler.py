@@ -488,3 +488,22 @@ def test_fits_dismissed_by_their_boxes_are_those_the_height_fields_dismiss(name,
     without = every_fit()
     assert with_boxes == without
     assert any(dismissed) and any(f is not None for f in with_boxes)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 300), st.integers(1, 3), st.sampled_from([10, 10**7, 2**40]), st.integers(0, 2**32 - 1))
+def test_unique_rows_are_numpys(m, k, scale, seed):
+    """The rows packed into one integer (issue 21: seven times faster on the contact
+    events' lines of a 27 000-triangle part) give what ``np.unique(axis=0)`` gives: the
+    rows, their first indices and each row's index, whole floats and ints, packed or
+    too wide to pack."""
+    from archimedes.arrays import unique_rows
+
+    rng = np.random.default_rng(seed)
+    rows = rng.integers(-scale, scale, size=(m, k))
+    for x in (rows, np.round(rows / 3.0)):
+        want = np.unique(x, axis=0, return_index=True, return_inverse=True)
+        got = unique_rows(x, return_index=True, return_inverse=True)
+        assert np.array_equal(got[0], want[0]) and got[0].dtype == want[0].dtype
+        assert np.array_equal(got[1], want[1]) and np.array_equal(got[2], want[2].ravel())
+        assert np.array_equal(unique_rows(x), want[0])

@@ -313,7 +313,8 @@ class _PrefixEngine:
     def _start(self) -> None:
         """Run the rules on the static facts: no layer yet."""
         self.engine.run()
-        self.items: list[tuple[str, tuple]] = []      # (item, what judging its step concluded) a layer
+        self.items: list[str] = []       # the item of each layer
+        self.layers: list[tuple] = []    # what judging each item's step concluded
         self.marks = [self._top()]       # marks[i]: the first fact id of layer i (marks[-1]: past the last)
         self.lost: list[list] = []       # per layer: (layer, id, fact) of each earlier layer's fact it retracted
         self.pending: list | None = None  # the same, for the step judged since the last set_prefix (None: none)
@@ -363,10 +364,7 @@ class _PrefixEngine:
         return it with its firings cleared. A layer is what judging the item's step
         concluded (``concluded``), then its Placed and Welded facts, and what the rules
         conclude from those, as :meth:`Evaluator.evaluate` leaves a step."""
-        keep = 0
-        while keep < min(len(prefix), len(self.items)) and prefix[keep] == self.items[keep][0] \
-                and (concluded[keep] is self.items[keep][1] or concluded[keep] == self.items[keep][1]):
-            keep += 1
+        keep = _common(prefix, self.items, concluded, self.layers)
         # what the runs that go (the step judged last, the layers past keep) took from
         # the layers kept comes back; from the static facts, everything starts again
         taken = {fid: (owner, fact) for run in (self.pending or (), *self.lost[keep:])
@@ -378,7 +376,7 @@ class _PrefixEngine:
             self._start()
             keep, taken = 0, {}
         self._retract_from(self.marks[keep])
-        del self.items[keep:], self.marks[keep + 1:], self.lost[keep:]
+        del self.items[keep:], self.layers[keep:], self.marks[keep + 1:], self.lost[keep:]
         self.pending = None
         engine = self.engine
         if taken:
@@ -391,10 +389,26 @@ class _PrefixEngine:
                 layer.append(Welded(weld=x[5:]))
             engine.declare(*layer)
             self.lost.append(self._watched_run())
-            self.items.append((x, concluded[step]))
+            self.items.append(x)
+            self.layers.append(concluded[step])
             self.marks.append(self._top())
         engine.firings = []
         return engine
+
+
+def _common(items: list, mine: list, layers: list, my_layers: list) -> int:
+    """How many layers two prefixes share from the start: the same items with the same
+    conclusions. Compared a slice at a time (a list compares its elements by identity
+    first, as the search's layers are), halving the span each time: a search's prefixes
+    of 1000 items differ only near their ends."""
+    lo, hi = 0, min(len(items), len(mine))
+    while lo < hi:
+        mid = (lo + hi + 1) // 2
+        if items[lo:mid] == mine[lo:mid] and layers[lo:mid] == my_layers[lo:mid]:
+            lo = mid
+        else:
+            hi = mid - 1
+    return lo
 
 
 def _evaluation(engine, sequence, orientation: str, steps: list[StepResult]) -> Evaluation:

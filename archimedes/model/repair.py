@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..arrays import unique_rows
 from ..errors import InputError
 
 
@@ -44,20 +45,9 @@ def merge_close(vertices: np.ndarray, faces: np.ndarray, tolerance: float) -> tu
         f = first[label][f]
     keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 2] != f[:, 0])
     f = f[keep]
-    f = f[np.sort(_first_of_each_row(np.sort(f, axis=1)))]
+    f = f[np.sort(unique_rows(np.sort(f, axis=1), return_index=True)[1])]
     used, f = np.unique(f, return_inverse=True)
     return v[used], f.reshape(-1, 3)
-
-
-def _first_of_each_row(rows: np.ndarray) -> np.ndarray:
-    """The index of the first occurrence of each distinct row of the ``(m, 3)`` integer
-    array ``rows`` (``np.unique(rows, axis=0, return_index=True)[1]``): as one integer a
-    row when they fit in 63 bits, which numpy sorts six times faster than rows."""
-    top = int(rows.max()) + 1 if len(rows) else 1
-    if rows.min(initial=0) < 0 or top ** 3 >= 2 ** 63:
-        return np.unique(rows, axis=0, return_index=True)[1]
-    code = (rows[:, 0] * top + rows[:, 1]) * top + rows[:, 2]
-    return np.unique(code, return_index=True)[1]
 
 
 def open_edges(faces: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ from __future__ import annotations
 import manifold3d as mf
 import numpy as np
 
+from ..arrays import unique_rows
 from ..boxes import box_pairs
 from ..constants import tol
 from ..model.csg import arrays_to_manifold
@@ -112,7 +113,7 @@ def mesh_edges(faces: np.ndarray) -> np.ndarray:
     f = np.asarray(faces)
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
     e.sort(axis=1)
-    return np.unique(e, axis=0)
+    return unique_rows(e)
 
 
 @_derived
@@ -132,7 +133,7 @@ def feature_edges(vertices: np.ndarray, faces: np.ndarray, cos_flat: float = 1 -
     keep = np.ones(len(e_sorted), bool)
     keep[pair_a[flat]] = False
     keep[pair_a[flat] + 1] = False
-    return np.unique(e_sorted[keep], axis=0)
+    return unique_rows(e_sorted[keep])
 
 
 def ray_hits(origins: np.ndarray, direction: np.ndarray, tris: np.ndarray, eps: float = 1e-9):
@@ -580,8 +581,7 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
             return np.zeros(0)
         # points stacked on one line along d (the rings of a wall) share their faces:
         # pair each line once, then every point on it
-        lines, line_of = np.unique(np.round(points2 / (0.1 * margin)), axis=0, return_inverse=True)
-        line_of = line_of.ravel()
+        lines, line_of = unique_rows(np.round(points2 / (0.1 * margin)), return_inverse=True)
         order = np.argsort(line_of, kind="stable")
         first = np.searchsorted(line_of[order], np.arange(len(lines)))
         count = np.diff(np.append(first, len(order)))

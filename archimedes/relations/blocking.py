@@ -44,6 +44,7 @@ class BlockingOracle:
         self._verdicts: dict[tuple, bool | str] = {}    # by _alike: False, True, or "exact"
         self._shadowed: dict[tuple, bool] = {}
         self._pairs: dict[tuple[str, str], tuple] = {}
+        self._candidates: dict[tuple[str, tuple], tuple[str, ...]] = {}
 
     def _alike(self, a: str, b: str, d: tuple) -> tuple:
         """What a pair's verdicts along ``d`` depend on: the two part models, A's
@@ -81,8 +82,16 @@ class BlockingOracle:
         solid = self.assembly.parts[name].solid.transform([list(map(float, row)) for row in m])
         return solid.project()
 
-    def candidates(self, a: str, d: tuple) -> list[str]:
-        """Parts whose boxes meet A's box swept along d, nearest first (broad phase)."""
+    def candidates(self, a: str, d: tuple) -> tuple[str, ...]:
+        """Parts whose boxes meet A's box swept along d, nearest first (broad phase),
+        worked out once for each part and direction (the planner asks again at every
+        step for the parts it has placed)."""
+        key = (a, d)
+        if key not in self._candidates:
+            self._candidates[key] = self._swept(a, d)
+        return self._candidates[key]
+
+    def _swept(self, a: str, d: tuple) -> tuple[str, ...]:
         _, ext, box = self._frame(d)
         i = self.index[a]
         eps = tol.contact
@@ -93,7 +102,7 @@ class BlockingOracle:
         hit[i] = False
         idx = np.flatnonzero(hit)
         idx = idx[np.lexsort((idx, ext[idx, 0]))]
-        return [self.names[j] for j in idx]
+        return tuple(self.names[j] for j in idx)
 
     # --- the predicate ----------------------------------------------------------------
     def blocked(self, a: str, b: str, d) -> bool:
