@@ -211,6 +211,12 @@ def test_backing_up_past_a_grouped_step_gives_back_what_it_took(wheel, back_to):
     assert [o["parts"] for o in judged.operators if o["kind"] == "multi-insert"] == [tuple(PINS)]
 
 
+def facts(engine):
+    """The facts an engine holds, each by its fields, in order: not by the ids."""
+    return sorted(repr(sorted((k, v) for k, v in f.as_dict().items() if k != "__factid__"))
+                  for f in engine.facts.values())
+
+
 @pytest.mark.parametrize("back_to", [3, 4, 5])
 def test_backing_up_inside_a_group_declares_no_earlier_layer_again(wheel, back_to):
     """Backing up one pin inside the multi-insert of the wheel's pins (issue 21: a
@@ -218,10 +224,6 @@ def test_backing_up_inside_a_group_declares_no_earlier_layer_again(wheel, back_t
     again): the engine holds the facts a fresh engine given the shorter prefix holds,
     without running the rules on any layer of it again, and judges the next step as
     that engine does."""
-    def facts(engine):
-        return sorted(repr(sorted((k, v) for k, v in f.as_dict().items() if k != "__factid__"))
-                      for f in engine.facts.values())
-
     ev = evaluator(wheel, disabled=NO_TABLE)
     steps = []
     for k, item in enumerate(GOOD[:back_to + 2]):
@@ -274,6 +276,30 @@ def test_a_step_whose_rules_retract_an_earlier_steps_fact_leaves_that_step_to_be
     fresh = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path]).check_step(GOOD[:1], GOOD[1], "+z",
                                                                                  [first.concluded])
     assert again == fresh == second
+
+
+FORGETS_FURTHER = FORGETFUL.replace("t == s - 1", "t == s - 2").replace(
+    "forgetful_step_before", "forgetful_two_steps_before").replace("the step before it", "the step two before it")
+
+
+@pytest.mark.parametrize("rules", [FORGETFUL, FORGETS_FURTHER])
+def test_backing_up_past_steps_that_took_earlier_facts_judges_as_a_fresh_engine(wheel, tmp_path, rules):
+    """Each step's rules retract a fact of the layer before it, or of the one before
+    that: an engine backing up over those steps (it gives the last layer kept its fact
+    back, or declares the layers after the one it came from again) judges every later
+    step as a fresh engine does."""
+    (tmp_path / "forgets.py").write_text(rules)
+    ev = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path])
+    steps = []
+    for k, item in enumerate(GOOD[:7]):
+        steps.append(ev.check_step(GOOD[:k], item, "+z", [s.concluded for s in steps]))
+    for back_to in (6, 5, 4, 2):                # one step back at a time, then two
+        layers = [s.concluded for s in steps[:back_to]]
+        judged = ev.check_step(GOOD[:back_to], GOOD[back_to], "+z", layers)
+        fresh = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path])
+        assert judged == fresh.check_step(GOOD[:back_to], GOOD[back_to], "+z", layers), back_to
+        assert facts(ev._prefix_engine("+z").engine) == facts(fresh._prefix_engine("+z").engine), back_to
+        assert judged.disturbs
 
 
 def test_retractions_matched_together_judge_as_one_at_a_time(wheel, monkeypatch):

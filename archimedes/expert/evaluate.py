@@ -297,11 +297,12 @@ class _PrefixEngine:
     Backtracking retracts the layers past the prefix kept. A rule may retract (or
     modify) a fact of an earlier layer, as the operators' grouping does when the next
     identical part is placed: when the later layer goes, the facts it took from the
-    layers kept are declared again, as copies, in the layer they came from, and the
-    rules' activations on them are dropped, since every one of them fired when the fact
-    was first declared (a layer's run empties the agenda). The engine then holds what
-    declaring the kept prefix afresh would give, but for the ids of those copies; a
-    fact taken from the static facts starts the engine again from them."""
+    last layer kept are declared again, as copies, at that layer's end, and the rules'
+    activations on them are dropped, since every one of them fired when the fact was
+    first declared (a layer's run empties the agenda). The engine then holds what
+    declaring the kept prefix afresh would give, but for the ids of those copies. A fact
+    taken from an earlier layer has that layer and the ones after it declared again;
+    one taken from the static facts starts the engine again from them."""
 
     def __init__(self, key, engine, static_facts):
         self.key, self.engine = key, engine          # a reset engine (Evaluator._engine)
@@ -340,14 +341,15 @@ class _PrefixEngine:
                 if fid is not None and fid < start]
 
     def _restore(self, facts: list) -> None:
-        """Declare copies of ``facts`` (retracted from the layers kept, in the order of
-        their ids) and drop the activations on them: each fired when the fact was first
-        declared, before any later layer."""
+        """Declare copies of ``facts`` (retracted from the last layer kept, in the order
+        of their ids: the copies are that layer's last facts) and drop the activations
+        on them: each fired when the fact was first declared, before any later layer.
+        (A copy the engine holds already, equal fact for fact, is not declared.)"""
         engine = self.engine
         copies = [engine.declare(f.copy()) for f in facts]
         added, removed = engine.get_activations()
         engine.strategy.update_agenda(engine.agenda, added, removed)
-        ids = {c["__factid__"] for c in copies}
+        ids = {c["__factid__"] for c in copies if c is not None}
         engine.agenda.activations = [a for a in engine.agenda.activations
                                      if not any(f.get("__factid__") in ids for f in a.facts)]
 
@@ -366,9 +368,16 @@ class _PrefixEngine:
         conclude from those, as :meth:`Evaluator.evaluate` leaves a step."""
         keep = _common(prefix, self.items, concluded, self.layers)
         # what the runs that go (the step judged last, the layers past keep) took from
-        # the layers kept comes back; from the static facts, everything starts again
-        taken = {fid: (owner, fact) for run in (self.pending or (), *self.lost[keep:])
-                 for owner, fid, fact in run if owner < keep}
+        # the last layer kept comes back to it; a fact taken from an earlier layer has
+        # the layers after that one declared again (and comes back to it); one taken
+        # from the static facts starts the engine again from them
+        while True:
+            taken = {fid: (owner, fact) for run in (self.pending or (), *self.lost[keep:])
+                     for owner, fid, fact in run if owner < keep}
+            earliest = min((owner for owner, _ in taken.values()), default=keep - 1)
+            if earliest >= keep - 1:
+                break
+            keep = earliest + 1
         if any(owner < 0 for owner, _ in taken.values()):
             self.engine.reset()
             for f in self.static:
