@@ -346,9 +346,7 @@ class _PrefixEngine:
         on them: each fired when the fact was first declared, before any later layer.
         (A copy the engine holds already, equal fact for fact, is not declared.)"""
         engine = self.engine
-        copies = [engine.declare(f.copy()) for f in facts]
-        added, removed = engine.get_activations()
-        engine.strategy.update_agenda(engine.agenda, added, removed)
+        copies = [engine.declare(f.copy()) for f in facts]      # each matched as declared
         ids = {c["__factid__"] for c in copies if c is not None}
         engine.agenda.activations = [a for a in engine.agenda.activations
                                      if not any(f.get("__factid__") in ids for f in a.facts)]

@@ -54,6 +54,13 @@ class Part:
         return hashlib.sha1(v.tobytes() + np.asarray(self.faces, np.int64).tobytes()).hexdigest()[:12]
 
     @cached_property
+    def turn(self) -> bytes:
+        """The part's orientation in the design frame, rounded to 1e-9 (no negative
+        zeros): with its signature, what identical parts turned alike share (their
+        grasps, silhouettes and resting poses; their place in a search state)."""
+        return (np.round(self.world_from_part[:3, :3], 9) + 0.0).tobytes()
+
+    @cached_property
     def part_from_world(self) -> np.ndarray:
         """The inverse of ``world_from_part``, ``(4, 4)``."""
         return np.linalg.inv(self.world_from_part)

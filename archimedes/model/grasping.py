@@ -37,8 +37,7 @@ def candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
     side up and tool limits: identical parts in the same orientation differ by a
     translation, which the grasps, measured along the design frame's axes, do not see
     (the cost model asks for every candidate plan, the compiler for every part)."""
-    turned = np.round(part.world_from_part[:3, :3], 9) + 0.0
-    key = (part.signature, turned.tobytes(), tuple(float(x) for x in up), *limits(tools))
+    key = (part.signature, part.turn, tuple(float(x) for x in up), *limits(tools))
     if key in _SHARED:
         _SHARED.move_to_end(key)
     else:

@@ -265,7 +265,7 @@ class ManifoldModeler:
     def _properties(self, a: str) -> Properties:
         # identical parts turned the same way differ only by a translation
         p = self._part(a)
-        key = (p.signature, p.material, _rounded(p.world_from_part[:3, :3]).tobytes())
+        key = (p.signature, p.material, p.turn)
         if key not in self._shapes:
             v, f = self._mesh(a)
             volume, com = mass_properties(v, f)
@@ -299,7 +299,7 @@ class ManifoldModeler:
     def stable_poses(self, a: str) -> list[RestingPose]:
         # the poses depend on the part model and its orientation, not on where it stands
         part = self._part(a)
-        key = (part.signature, _rounded(part.world_from_part[:3, :3]).tobytes())
+        key = (part.signature, part.turn)
         if key not in self._poses:
             self._poses[key] = tuple(self._resting_poses(a))
         return list(self._poses[key])

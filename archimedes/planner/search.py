@@ -116,7 +116,7 @@ class Controller:
         side are not interchangeable); a weld is its own."""
         if item not in self.signature:
             return item
-        return alike, (np.round(self.asm.parts[item].world_from_part[:3, :3], 6) + 0.0).tobytes()
+        return alike, self.asm.parts[item].turn
 
     @staticmethod
     def _standing_on(fixtures, orientation: str, turns) -> tuple:

@@ -48,18 +48,14 @@ class BlockingOracle:
 
     def _alike(self, a: str, b: str, d: tuple) -> tuple:
         """What a pair's verdicts along ``d`` depend on: the two part models, A's
-        orientation, B's pose relative to A (to 1e-9) and the direction."""
+        orientation (the silhouettes' 2D boxes are taken in a frame fixed to the
+        direction, so a pair turned about it differs), B's pose relative to A (to 1e-9)
+        and the direction."""
         pair = self._pairs.get((a, b))
         if pair is None:
             pa, pb = self.assembly.parts[a], self.assembly.parts[b]
-            pair = self._pairs[(a, b)] = (pa.signature, pb.signature, self._turned(a), pa.pose_of(pb))
+            pair = self._pairs[(a, b)] = (pa.signature, pb.signature, pa.turn, pa.pose_of(pb))
         return pair + (d,)
-
-    @lru_cache(maxsize=None)
-    def _turned(self, name: str) -> bytes:
-        """The part's orientation in the design frame (the silhouettes' 2D boxes are
-        taken in a frame fixed to the direction, so a pair turned about it differs)."""
-        return (np.round(self.assembly.parts[name].world_from_part[:3, :3], 9) + 0.0).tobytes()
 
     # --- per-direction data -----------------------------------------------------------
     @lru_cache(maxsize=None)
