@@ -24,64 +24,74 @@ def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int,
 
 def box_pairs(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray,
               margin: float = 0.0, cell=None) -> tuple[np.ndarray, np.ndarray]:
-    """Index arrays ``(i, j)`` of every box ``i`` of set A ``(n, 3)`` and ``j`` of set B
-    ``(m, 3)`` that overlap when each is grown by ``margin`` (and maybe a few more that
-    only share a grid cell: the caller tests what it needs). A uniform grid hash whose
-    cell is ``cell`` (a size, or one per axis), by default twice the median box size on
-    each axis, joined by sorting: no n x m matrix; the cell is coarsened while the boxes
-    would fill more than 16 cells each on average. (Give ``cell`` when one set is
-    points: their median size is nothing.)"""
+    """Index arrays ``(i, j)``, ordered by ``i`` then ``j``, of every box ``i`` of set A
+    ``(n, 3)`` and ``j`` of set B ``(m, 3)`` that overlap when each is grown by
+    ``margin``. A uniform grid hash whose cell is ``cell`` (a size, or one per axis), by
+    default twice the larger of the two sets' median box sizes on each axis, joined by sorting: no n x m matrix;
+    the cell is coarsened while the boxes would fill more than 16 cells each on average.
+    (Give ``cell`` when one set is points: their median size is nothing.)"""
     lo_a, hi_a = np.asarray(lo_a, float) - margin, np.asarray(hi_a, float) + margin
     lo_b, hi_b = np.asarray(lo_b, float) - margin, np.asarray(hi_b, float) + margin
     empty = np.zeros(0, np.int64)
     if len(lo_a) == 0 or len(lo_b) == 0:
         return empty, empty
     origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
-    span = np.maximum(hi_a.max(axis=0), hi_b.max(axis=0)) - origin
+    top = np.maximum(hi_a.max(axis=0), hi_b.max(axis=0))
+    span = top - origin
     if cell is None:
-        cell = 2.0 * np.median(np.concatenate([hi_a - lo_a, hi_b - lo_b]), axis=0)
+        # sized by the set of larger boxes: a cell sized by points or short edges would
+        # give each of the other set's boxes dozens of cells
+        cell = 2.0 * np.maximum(np.median(hi_a - lo_a, axis=0), np.median(hi_b - lo_b, axis=0))
     # per axis (long thin boxes get long thin cells), never finer than 1/256 of the span
     # on that axis, nor than 1/4096 of the largest (a flat set is one layer of cells)
     cell = np.maximum(np.broadcast_to(np.asarray(cell, float), (3,)),
                       np.maximum(np.maximum(span / 256.0, span.max() / 4096.0), 1e-6))
 
-    def entries(c):
-        return sum(int(np.prod(np.floor((hi - origin) / c) - np.floor((lo - origin) / c) + 1, axis=1).sum())
-                   for lo, hi in ((lo_a, hi_a), (lo_b, hi_b)))
+    def extent(c):                       # each box's first cell and its cell count per axis
+        return [(np.floor((lo - origin) / c).astype(np.int64),
+                 np.floor((hi - origin) / c).astype(np.int64)) for lo, hi in ((lo_a, hi_a), (lo_b, hi_b))]
 
     # a median far below the long boxes' size (edges seen end-on are points) would give
     # each long box hundreds of cells: coarsen until the entries stay near the boxes'
     # count (the pairs found do not depend on the cell, only the work does)
-    while np.any(cell < span) and entries(cell) > 16 * (len(lo_a) + len(lo_b)):
+    spans = extent(cell)
+    while np.any(cell < span) and sum(int((c1 - c0 + 1).prod(axis=1).sum()) for c0, c1 in spans) > \
+            16 * (len(lo_a) + len(lo_b)):
         cell = cell * 2.0
-    dims = np.floor((np.maximum(hi_a.max(axis=0), hi_b.max(axis=0)) - origin) / cell).astype(np.int64) + 1
+        spans = extent(cell)
+    dims = np.floor(span / cell).astype(np.int64) + 1
 
-    def cells(lo, hi):
-        c0 = np.floor((lo - origin) / cell).astype(np.int64)
-        c1 = np.floor((hi - origin) / cell).astype(np.int64)
+    def cells(c0, c1):
+        # the boxes in one cell (most of them) keyed at once, the rest cell by cell
         n = c1 - c0 + 1
         count = n.prod(axis=1)
-        owner = np.repeat(np.arange(len(lo)), count)
-        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-        nx, ny = n[owner, 0], n[owner, 1]
-        ix = c0[owner, 0] + k % nx
-        iy = c0[owner, 1] + (k // nx) % ny
-        iz = c0[owner, 2] + k // (nx * ny)
+        one = np.flatnonzero(count == 1)
+        many = np.flatnonzero(count > 1)
+        cm, nm = c0[many], n[many]
+        cnt = count[many]
+        owner = np.repeat(np.arange(len(many)), cnt)
+        k = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+        nx, ny = nm[owner, 0], nm[owner, 1]
+        ix = np.concatenate([c0[one, 0], cm[owner, 0] + k % nx])
+        iy = np.concatenate([c0[one, 1], cm[owner, 1] + (k // nx) % ny])
+        iz = np.concatenate([c0[one, 2], cm[owner, 2] + k // (nx * ny)])
+        own = np.concatenate([one, many[owner]])
         key = ix + dims[0] * (iy + dims[1] * iz)
         order = np.argsort(key, kind="stable")
-        return key[order], owner[order]
+        return key[order], own[order]
 
-    key_a, own_a = cells(lo_a, hi_a)
-    key_b, own_b = cells(lo_b, hi_b)
+    (key_a, own_a), (key_b, own_b) = (cells(c0, c1) for c0, c1 in spans)
     # for each entry of A, the run of B's entries with the same cell
     start = np.searchsorted(key_b, key_a, side="left")
-    stop = np.searchsorted(key_b, key_a, side="right")
-    count = stop - start
+    count = np.searchsorted(key_b, key_a, side="right") - start
     i = np.repeat(own_a, count)
     j = own_b[np.repeat(start, count) + (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count))]
-    if len(i) == 0:
-        return empty, empty
-    keep = np.all((lo_a[i] <= hi_b[j]) & (lo_b[j] <= hi_a[i]), axis=1)
+    # the boxes' overlap, an axis at a time on the pairs still standing
+    for axis in range(3):
+        if len(i) == 0:
+            return empty, empty
+        keep = (lo_a[i, axis] <= hi_b[j, axis]) & (lo_b[j, axis] <= hi_a[i, axis])
+        i, j = i[keep], j[keep]
     # a pair sharing several cells is found in each: keep it once
-    pairs = np.unique(i[keep] * len(lo_b) + j[keep])
+    pairs = np.unique(i * len(lo_b) + j)
     return pairs // len(lo_b), pairs % len(lo_b)

@@ -199,11 +199,13 @@ class Reference:
         return out
 
     def _shape(self, text: str) -> str:
-        """The line with every string, number and plain name in a stock spelling (``"s"``,
-        ``0``, ``a``; a dotted name piece by piece): lines of one shape take the same
-        forms. Words of the forms, upper-case words (keywords, the controller's
-        constants) and names past 15 characters stay as they are, as a kind's pattern
-        may tell them apart."""
+        """The line with every string, number and plain name in a stock spelling: lines
+        of one shape take the same forms. A string is ``"s"``; a number ``0``, ``0.0`` or
+        ``0e0`` by how it is written (a kind may ask for digits only); a plain name is
+        ``a`` padded to its length, with its leading ``$`` or ``_`` (a kind may limit
+        the length, or ask for a letter first), a dotted name piece by piece. Words of
+        the forms and upper-case words (keywords, the controller's constants) stay as
+        they are."""
         spelt = self._spelt
 
         def stock(m):
@@ -222,11 +224,11 @@ class Reference:
         if t.startswith('"'):
             return '"s"'
         if t[0].isdigit():
-            return "0"
+            return "0" + (".0" if "." in t else "") + ("e0" if "e" in t.lower() else "")
         bare = t.lstrip("$\\")
-        if t.startswith("\\") or bare.lower() in self._words or bare.isupper() or len(bare) > 15:
+        if t.startswith("\\") or bare.lower() in self._words or bare.isupper():
             return t
-        return ("$" if t.startswith("$") else "") + "a"
+        return t[:len(t) - len(bare)] + ("_" if bare[0] == "_" else "a") + "a" * (len(bare) - 1)
 
     def statement_of(self, line: str) -> str | None:
         """The name of the statement whose reference form ``line`` is, or ``None``. A
