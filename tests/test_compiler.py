@@ -208,7 +208,8 @@ TAKEN = {"vplus": ["SIGNAL 1, -2, 3", "SPEED 50, 30 ALWAYS", "SPEED 20 MMPS", "R
 REFUSED = {"vplus": ["SIGNAL", "MOVES a, b", "APPRO loc", "DEPART", "TOOL TRANS(0, 0, 110, 0, 0)",
                      "AUTO k, q[]", "DELAY", "VLOCATE (1, 2) $name", "IF NOT SIG(1) ", "FOR k = 1 n",
                      "SET loc = SHIFT(loc BY 1, 2)", "WAIT SIG(1) OR", "TIMER 1", "SPEED 50 ALWAYS MMPS",
-                     "CALL io.confirm", "x = ", "MOVESloc", "BITS 11 = 1", "AUTO REAL k, q[6.4]", "AUTO REAL _k"],
+                     "CALL io.confirm", "x = ", "MOVESloc", "BITS 11 = 1", "AUTO REAL k, q[6.4]", "AUTO REAL _k",
+                     "MOVES _place.pin_1"],
            "rapid": ["MoveL p10, v100, tool0;", "MoveL p10, v100, fine, tool0", "SetDO do1;",
                      "WaitDI di1, 1 \\MaxTime=2;", "CamGetResult camVision;", "seen := RelTool(p, 0, 0);",
                      "MoveJ Offs(p,0,0), v100, z10, tool0;", "MoveL p10, v100, fine, tool0, tool1;",
@@ -216,7 +217,8 @@ REFUSED = {"vplus": ["SIGNAL", "MOVES a, b", "APPRO loc", "DEPART", "TOOL TRANS(
                      "FOR r FROM 1 TO 4", "TPWrite \\Num:=3;", "VAR num q{6.4};", "VAR num q{6e4};",
                      # a name one past RAPID's 32 characters, one that begins with no letter
                      f"CONST robtarget p{'1' * 32} := [[1,2,3],[0,1,0,0],[0,-1,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];",
-                     "CONST robtarget _p1 := [[1,2,3],[0,1,0,0],[0,-1,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];"]}
+                     "CONST robtarget _p1 := [[1,2,3],[0,1,0,0],[0,-1,0,0],[9E9,9E9,9E9,9E9,9E9,9E9]];",
+                     "MoveL _p10, v1000, z30, tool2;", "x := _y + 1;"]}
 
 
 @pytest.mark.parametrize("target", ["vplus", "rapid"])

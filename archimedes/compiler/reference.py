@@ -343,7 +343,7 @@ class Reference:
             if m:
                 pos, operand = m.end(), True
                 continue
-            m = re.match(r"\$?[A-Za-z_][\w.]*", rest)
+            m = re.match(r"\$?[A-Za-z][\w.]*", rest)      # a name begins with a letter
             if m:
                 word = m.group(0)
                 after = pos + len(word)
