@@ -124,9 +124,10 @@ def test_the_optimised_plan_is_cheaper_than_the_first_feasible(wheel_plan):
 
 def test_the_bound_kept_along_the_search_path_is_the_bound_worked_out_afresh():
     """The bound tallies the cost so far one operator at a time along the search's path
-    (issue 21): walking a path forth and back, with turns, identical pins that group and
-    an operator replaced at the root, it is at every prefix, to the bit, what a fresh
-    memo works out from the whole prefix, and the plan so far is what plan_cost makes
+    (issue 21), and the items to come by their kinds: walking a path forth and back, with
+    turns, identical pins that group and an operator replaced at the root, with and
+    without chains of tools, it is at every prefix, to the bit, what a fresh memo works
+    out from the whole prefix and every item to come, and the plan so far is what plan_cost makes
     of the operators as estimate_ops groups them."""
     import random
 
@@ -142,8 +143,12 @@ def test_the_bound_kept_along_the_search_path_is_the_bound_worked_out_afresh():
     pool += [{"kind": "weld", "parts": ("base_disk", "top_disk"), "surfaces": ("a", "b"), "orientation": "+z"}]
     pin_ops = [op for op in pool if op["parts"][0] in pins]
     rng = random.Random(3)
+    # a precedence order for the chains of tools (each part before some that follow it)
+    order = list(asm.names)
+    rng.shuffle(order)
+    dag = {x: frozenset(y for y in order[i + 1:] if rng.random() < 0.3) for i, x in enumerate(order)}
     grouped = 0
-    for orientation in ("+z", "-z"):
+    for orientation, after in (("+z", None), ("-z", None), ("+z", dag)):
         memo, ops = {}, []
         for _ in range(400):
             move = rng.random()
@@ -154,8 +159,8 @@ def test_the_bound_kept_along_the_search_path_is_the_bound_worked_out_afresh():
             else:
                 ops.append(dict(rng.choice(pin_ops if rng.random() < 0.4 else pool)))
             remaining = [p for p in asm.names if not any(p in op["parts"] for op in ops)]
-            kept = least_cost(asm, list(ops), remaining, orientation, (), params, memo)
-            assert kept == least_cost(asm, list(ops), remaining, orientation, (), params, {}), ops
+            kept = least_cost(asm, list(ops), remaining, orientation, (), params, memo, after)
+            assert kept == least_cost(asm, list(ops), remaining, orientation, (), params, {}, after), ops
             # the plan so far, as plan_cost costs the operators estimate_ops groups
             grouping = estimate_ops(asm, ops)
             last = next((op for op in reversed(grouping) if op["kind"] != "reorient"), None)

@@ -153,26 +153,30 @@ def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fix
     now_total, tool, in_hand, standing, free_turn = so_far(asm, ops, orientation, fixtures, params, memo)
     single = min(d["place"], d["insert"], d["onsert"])
     increment = min(d["multi-insert"], d["multi-onsert"])
-    alike: dict[str, int] = {}
-    needed, staying, least = set(), set(), now_total
     spots = {w.name: max(1, len(w.points)) for w in asm.welds}
-    # each part's signature, its tool whichever way (None: it differs) and its tool the
-    # way the work stands, kept by that standing (a key no part's name makes)
-    known = memo.setdefault(("parts to come", standing, None), {})
-    for item in remaining:
+
+    def kind_of(item: str) -> tuple:
+        # a weld by its spots; a part by its signature, its tool whichever way (None: it
+        # differs) and its tool the way the work stands
         if item.startswith("weld:"):
-            least += d["weld"] * spots.get(item[5:], 1)
+            return ("weld", spots.get(item[5:], 1))
+        if item not in memo:
+            tools = {_tool_in(asm, item, name, params, memo) for name in UPS}
+            memo[item] = tools.pop() if len(tools) == 1 else None
+        return ("part", asm.parts[item].signature, memo[item], _tool_in(asm, item, standing, params, memo))
+
+    # (a key no part's name makes)
+    tally = memo.setdefault(("items to come", standing, None), _Tally(kind_of)).of(remaining)
+    alike: dict = {}
+    needed, staying, least = set(), set(), now_total
+    for kind, k in sorted(tally.items(), key=repr):
+        if kind[0] == "weld":
+            least += d["weld"] * kind[1] * k
             needed.add("welder")
             staying.add("welder")
             continue
-        info = known.get(item)
-        if info is None:
-            if item not in memo:
-                tools = {_tool_in(asm, item, name, params, memo) for name in UPS}
-                memo[item] = tools.pop() if len(tools) == 1 else None
-            info = known[item] = (asm.parts[item].signature, memo[item], _tool_in(asm, item, standing, params, memo))
-        signature, everywhere, here = info
-        alike[signature] = alike.get(signature, 0) + 1
+        _, signature, everywhere, here = kind
+        alike[signature] = alike.get(signature, 0) + k
         if everywhere is not None:
             needed.add(everywhere)
         staying.add(here)
@@ -233,14 +237,40 @@ def tool_changes_along(asm, after: dict, remaining, standing: str, tool, tools: 
                 n, used = best[y]
                 options.append((n + (tool_of[y] != tool_of[x]), used | {tool_of[x]}))
             best[x] = max(options, key=lambda o: (o[0], len(o[1]), sorted(o[1])))
-        memo[key] = (after, best, tool_of)
-    _, best, tool_of = memo[key]
+        memo[key] = (after, _Tally(lambda x: best[x] + (tool_of[x],)))
     out = 0
-    for x in remaining:
-        n, used = best[x]
-        n += tool is not None and tool != tool_of[x]
+    for (n, used, first), _ in memo[key][1].of(remaining).items():
+        n += tool is not None and tool != first
         out = max(out, n + len(tools - used - {tool}))
     return out
+
+
+class _Tally:
+    """How many of the items to come are of each kind (``kind_of(item)``, hashable),
+    kept from one bound to the next: between two bounds the search places an item or
+    takes a few back, so the tally changes by those items rather than being counted
+    anew over every item to come."""
+
+    def __init__(self, kind_of):
+        self.kind_of = kind_of
+        self.items: frozenset = frozenset()
+        self.count: dict = {}
+
+    def of(self, remaining) -> dict:
+        new = frozenset(remaining)
+        gone, came = self.items - new, new - self.items
+        if len(gone) > len(new):
+            self.count, gone, came = {}, (), new
+        for x in gone:
+            k = self.kind_of(x)
+            self.count[k] -= 1
+            if not self.count[k]:
+                del self.count[k]
+        for x in came:
+            k = self.kind_of(x)
+            self.count[k] = self.count.get(k, 0) + 1
+        self.items = new
+        return self.count
 
 
 def _tool_in(asm, item: str, orientation: str, params: dict, memo: dict) -> str:
