@@ -442,3 +442,20 @@ def test_reorder_rules_stay_silent_on_a_feasible_order(wheel):
     ev = evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD)
     assert ev.feasible and not any(s.reorders for s in ev.steps)
     assert not any(f.rule.startswith("reorder") for s in ev.steps for f in s.firings)
+
+
+def test_a_long_list_of_names_is_written_as_its_first_ones_and_a_count():
+    """The parts placed by a late step of a large model are named by the first 19 and a
+    count, in the sentence and in the fact as declared (a plan would otherwise grow with
+    the square of its parts); a list of 20 is written whole."""
+    from archimedes.expert.engine import describe
+    from archimedes.knowledge_base.facts import State
+
+    def state(n):
+        return State(step=n, placed=tuple(f"disk_{i}" for i in range(n)), new="pin", kind="part",
+                     orientation="upright")
+
+    long, short = state(30), state(20)
+    assert long.sentence().endswith("onto " + ", ".join(f"disk_{i}" for i in range(19)) + " and 11 others")
+    assert "placed=(" + ", ".join(f"'disk_{i}'" for i in range(19)) + ", ... 11 more)" in describe(long)
+    assert short.sentence().endswith("disk_18 and disk_19") and "'disk_19')" in describe(short)

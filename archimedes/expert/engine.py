@@ -191,9 +191,17 @@ def describe(fact) -> str:
     return f"{type(fact).__name__}({items})"
 
 
+# a tuple of more members than this is written as its first ones and a count (the parts
+# placed at step 900 would make each firing's facts a page long, and a plan's size grow
+# with the square of its parts)
+SHORT_TUPLE = 20
+
+
 def _short(v):
     if isinstance(v, float):
         return f"{v:.4g}"
+    if isinstance(v, tuple) and len(v) > SHORT_TUPLE:
+        return "(" + ", ".join(_short(x) for x in v[:SHORT_TUPLE - 1]) + f", ... {len(v) - SHORT_TUPLE + 1} more)"
     if isinstance(v, tuple) and v and all(isinstance(x, float) for x in v):
         return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
     return repr(v)
