@@ -198,7 +198,7 @@ class Evaluator:
         up = np.array(ORIENTATIONS[orientation])
         prefixed = self._prefix_engine(orientation)
         engine = prefixed.set_prefix(prefix, self._layers(prefix, concluded))
-        welded = {x[5:] for x in prefix if x.startswith("weld:")}
+        welded = {x[5:] for x in self.state.weld_items.intersection(prefix)}
         # the support surface: the base of the first part, the one resting on the table
         table = self.state.table(prefix, up)
         step = len(prefix)

@@ -40,6 +40,7 @@ class StateFacts:
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
         self._aligned_pins = {p for _, pins in self.aligned.values() for p in pins}
+        self.weld_items = frozenset(f"weld:{w}" for w in self.welds)
 
     def _aligned_holes(self) -> dict[str, tuple[tuple[str, str], tuple[str, ...]]]:
         """For each weld, the pins that pass through holes of both welded parts."""
@@ -118,8 +119,10 @@ class StateFacts:
         set of parts placed, which way is up and the support surface: the search meets
         the same set again in other orders (a third of the wheel's steps, half of a
         200-part stack's), and they are worked out once."""
-        placed_parts = [p for p in placed if not p.startswith("weld:")]
-        loose = tuple(p for p in placed_parts if p in self._aligned_pins and self._loose(p, welded))
+        placed_parts = list(placed) if self.weld_items.isdisjoint(placed) else \
+            [p for p in placed if p not in self.weld_items]
+        loose = tuple(p for p in placed_parts if p in self._aligned_pins and self._loose(p, welded)) \
+            if self._aligned_pins else ()
         kind = "weld" if item.startswith("weld:") else "part"
         facts = [State(step=step, placed=tuple(placed), new=item, kind=kind,
                        orientation=ORIENTATION_NAMES.get(orientation, orientation), loose=loose)]

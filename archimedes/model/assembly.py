@@ -192,7 +192,7 @@ class Assembly:
         names, boxes = self._boxes
         lo, hi = self.parts[p].bounds
         close = np.all(boxes[:, 0] <= hi + margin, axis=1) & np.all(lo <= boxes[:, 1] + margin, axis=1)
-        return frozenset(q for q, k in zip(names, close) if k and q != p)
+        return frozenset(names[i] for i in np.flatnonzero(close)) - {p}
 
     def fit_mates(self, p: str, limits) -> frozenset:
         """The parts near enough to ``p`` to guide it in a sliding fit (``limits``: the

@@ -122,7 +122,7 @@ class _Prefixes:
         return state
 
 
-def least_cost(asm, ops: list[dict], remaining: list[str], orientation: str, fixtures, params: dict,
+def least_cost(asm, ops: list[dict], remaining, orientation: str, fixtures, params: dict,
                memo: dict | None = None, after: dict | None = None) -> float | None:
     """A lower bound on the cost of every plan that goes on from the operators ``ops``
     with the items ``remaining`` (the search's branch and bound), or ``None`` when no

@@ -188,10 +188,16 @@ class Controller:
         class_of = {x: classes.setdefault(self._interchangeable(x, (self.signature.get(x), before[x], successors[x])),
                                           len(classes)) for x in self.items}
         in_state: dict[int, int] = {}       # how many of each class the path has placed
+        items = frozenset(self.items)
+
+        # the items whose predecessors are all placed and that are not, kept as the path
+        # grows and shrinks (each item placed frees the successors it was the last
+        # predecessor of), rather than every item gone over at each step
+        waiting = {x: len(before[x]) for x in self.items}
+        frontier = {x for x in self.items if not before[x]}
 
         def candidates(prefix, placed):
-            ready = [x for x in self.items if x not in placed and before[x] <= placed]
-            ready.sort(key=lambda x: (rank[x] + hint.get(x, 0.0), x))
+            ready = sorted(frontier, key=lambda x: (rank[x] + hint.get(x, 0.0), x))
             seen, out_ = set(), []
             for x in ready:
                 if class_of[x] not in seen:
@@ -207,8 +213,10 @@ class Controller:
         bounded: dict[tuple, float] = {}    # a state searched from, at the least bound
         judged_turns: dict[tuple, object] = {}     # (prefix, orientation) -> the rules' verdict
 
+        concluded: list = []        # each accepted step's conclusions (its layer), as taken's
+
         def layers():
-            return [r.concluded for r in taken]
+            return concluded
 
         def check_turn(prefix, to):
             """The rules' verdict on turning ``prefix`` to ``to``: the same for every
@@ -240,10 +248,22 @@ class Controller:
         def extend(prefix, placed, state, x, result, now) -> bool:
             ops.append(dict(result.operator or {"kind": "place", "parts": (x,)}, orientation=now))
             taken.append(result)
+            concluded.append(result.concluded)
             c = class_of[x]
             in_state[c] = n = in_state.get(c, 0) + 1
+            frontier.discard(x)
+            for y in successors[x]:
+                waiting[y] -= 1
+                if not waiting[y]:
+                    frontier.add(y)
             found = dfs(prefix + [x], placed | {x}, state | {(c, n)}, now)
+            for y in successors[x]:
+                if not waiting[y]:
+                    frontier.discard(y)
+                waiting[y] += 1
+            frontier.add(x)
             in_state[c] = n - 1
+            concluded.pop()
             taken.pop()
             ops.pop()
             return found
@@ -271,7 +291,7 @@ class Controller:
             # and no completion here can cost less than those did, or cut
             bound, bounded_key = None, None
             if least is not None and prefix:
-                bound = least(list(ops), [x for x in self.items if x not in placed], orientation,
+                bound = least(list(ops), items - placed, orientation,
                               self._standing_on(fixtures, orientation, turns), successors)
                 # the costs to come depend on the last operator (the tool in hand, whether
                 # the next one joins it in a multi-operator), and on whether a turn came
@@ -317,7 +337,7 @@ class Controller:
                     if first:
                         base_op, base_step = ops[0], taken[0]
                         ops[0] = dict(turned.operator or base_op, orientation=to)
-                        taken[0] = turned
+                        taken[0], concluded[0] = turned, turned.concluded
                         turns.append((0, to, why))
                     else:
                         ops.append({"kind": "reorient", "parts": tuple(p for p in prefix if p in self.asm.parts),
@@ -326,7 +346,7 @@ class Controller:
                     found = extend(prefix, placed, state, x, after, to) or found
                     turns.pop()
                     if first:
-                        ops[0], taken[0] = base_op, base_step
+                        ops[0], taken[0], concluded[0] = base_op, base_step, base_step.concluded
                     else:
                         ops.pop()
             if not found and pruned[0] == cut_before:
