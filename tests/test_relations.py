@@ -351,3 +351,29 @@ def test_pairs_standing_alike_share_their_verdicts(monkeypatch):
     alone = analysis._analyze(asm, ManifoldModeler(asm), blocking.BlockingOracle)
     assert shared.to_data() == alone.to_data() and shared.exact_tests == alone.exact_tests
     assert 3 * len(shared.oracle._verdicts) < len(alone.oracle._verdicts)
+
+
+def test_a_silhouette_moved_from_an_identical_part_is_the_part_s_own():
+    """Identical parts turned alike are projected once along a direction and the
+    projection moved to each (issue 21): every pin's and disk's silhouette of a stack
+    along each axis covers its own projection, to 1e-9 mm^2, and only one projection is
+    made for each part model, turn and direction."""
+    import manifold3d as mf
+
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.relations.blocking import BlockingOracle
+
+    asm = assembly_from_spec(FAMILIES["stack"](13), "stack_13")
+    oracle = BlockingOracle(asm, ManifoldModeler(asm))
+    for d in ((0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)):
+        r, _, _ = oracle._frame(d)
+        for name in asm.names:
+            m = np.eye(4)[:3]
+            m[:, :3] = r
+            own = asm.parts[name].solid.transform(m.tolist()).project()
+            moved = oracle.silhouette(name, d)
+            assert isinstance(moved, mf.CrossSection) and abs(moved.area() - own.area()) < 1e-9
+            assert (moved ^ own).area() == pytest.approx(own.area(), abs=1e-9), name
+    kinds = {(asm.parts[n].signature, asm.parts[n].turn) for n in asm.names}
+    assert len(oracle._projected) == 3 * len(kinds) < 3 * len(asm.names)

@@ -45,6 +45,7 @@ class BlockingOracle:
         self._shadowed: dict[tuple, bool] = {}
         self._pairs: dict[tuple[str, str], tuple] = {}
         self._candidates: dict[tuple[str, tuple], tuple[str, ...]] = {}
+        self._projected: dict[tuple, tuple[str, mf.CrossSection]] = {}
 
     def _alike(self, a: str, b: str, d: tuple) -> tuple:
         """What a pair's verdicts along ``d`` depend on: the two part models, A's
@@ -71,12 +72,21 @@ class BlockingOracle:
 
     @lru_cache(maxsize=None)
     def silhouette(self, name: str, d: tuple) -> mf.CrossSection:
-        """The part's projection along ``d`` (in the plane normal to d)."""
+        """The part's projection along ``d`` (in the plane normal to d): projected once
+        for identical parts turned alike (a tower's disks), whose projections differ
+        by where they stand, and moved there."""
         r, _, _ = self._frame(d)
+        part = self.assembly.parts[name]
+        first = self._projected.get((part.signature, part.turn, d))
+        if first is not None:
+            other, shape = first
+            shift = r @ (part.world_from_part[:3, 3] - self.assembly.parts[other].world_from_part[:3, 3])
+            return shape.translate((float(shift[0]), float(shift[1])))
         m = np.eye(4)[:3]
         m[:, :3] = r
-        solid = self.assembly.parts[name].solid.transform([list(map(float, row)) for row in m])
-        return solid.project()
+        shape = part.solid.transform([list(map(float, row)) for row in m]).project()
+        self._projected[(part.signature, part.turn, d)] = (name, shape)
+        return shape
 
     def candidates(self, a: str, d: tuple) -> tuple[str, ...]:
         """Parts whose boxes meet A's box swept along d, nearest first (broad phase),
@@ -133,19 +143,12 @@ class BlockingOracle:
         if (box[j, 0] >= box[i, 2] - eps or box[j, 2] <= box[i, 0] + eps
                 or box[j, 1] >= box[i, 3] - eps or box[j, 3] <= box[i, 1] + eps):
             return False
-        common = (self.silhouette(a, d) ^ self.silhouette(b, d)).area()
-        if common <= SILHOUETTE_AREA:
+        common = self.silhouette(a, d) ^ self.silhouette(b, d)
+        if common.area() <= SILHOUETTE_AREA:
             return False                      # never on a common line along d
-        if ext[j, 0] >= ext[i, 1] - eps and self._overlap_width(a, b, d) > 2 * eps:
+        if ext[j, 0] >= ext[i, 1] - eps and _overlap_width(common) > 2 * eps:
             return True                       # B wholly ahead, on a common line
         return "exact"
-
-    def _overlap_width(self, a, b, d) -> float:
-        """A lower bound on the width of the common silhouette (so that a sliver of
-        overlap under the contact tolerance is not called a collision)."""
-        common = self.silhouette(a, d) ^ self.silhouette(b, d)
-        shrunk = common.offset(-tol.contact, mf.JoinType.Miter)
-        return 3 * tol.contact if shrunk.area() > 0 else 0.0
 
     def shadows(self, a: str, b: str, d) -> bool:
         """Whether B's silhouette along d covers A's entirely."""
@@ -195,6 +198,13 @@ class BlockingOracle:
                 if (covers is None or covers(c)) and self.shadows(a, c, d):
                     nearest_far = min(nearest_far, float(hi_c))
         return found
+
+
+def _overlap_width(common: mf.CrossSection) -> float:
+    """A lower bound on the width of a common silhouette (so that a sliver of overlap
+    under the contact tolerance is not called a collision)."""
+    shrunk = common.offset(-tol.contact, mf.JoinType.Miter)
+    return 3 * tol.contact if shrunk.area() > 0 else 0.0
 
 
 def _key(d) -> tuple:
