@@ -26,10 +26,10 @@ def box_pairs(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.nda
               margin: float = 0.0, cell=None) -> tuple[np.ndarray, np.ndarray]:
     """Index arrays ``(i, j)``, ordered by ``i`` then ``j``, of every box ``i`` of set A
     ``(n, 3)`` and ``j`` of set B ``(m, 3)`` that overlap when each is grown by
-    ``margin``. A uniform grid hash whose cell is ``cell`` (a size, or one per axis), by
-    default twice the larger of the two sets' median box sizes on each axis, joined by sorting: no n x m matrix;
-    the cell is coarsened while the boxes would fill more than 16 cells each on average.
-    (Give ``cell`` when one set is points: their median size is nothing.)"""
+    ``margin``. A uniform grid hash joined by sorting (no n x m matrix) whose cell is
+    ``cell`` (a size, or one per axis), by default twice the larger of the two sets'
+    median box sizes on each axis; the cell is coarsened while the boxes would fill
+    more than 16 cells each on average."""
     lo_a, hi_a = np.asarray(lo_a, float) - margin, np.asarray(hi_a, float) + margin
     lo_b, hi_b = np.asarray(lo_b, float) - margin, np.asarray(hi_b, float) + margin
     empty = np.zeros(0, np.int64)

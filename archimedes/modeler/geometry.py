@@ -585,9 +585,8 @@ def _contact_events(va, fa, vb, fb, d, t_min) -> np.ndarray:
         order = np.argsort(line_of, kind="stable")
         first = np.searchsorted(line_of[order], np.arange(len(lines)))
         count = np.diff(np.append(first, len(order)))
-        cell = flat(2.0 * np.median(hi2 - lo2, axis=0)[None])[0]     # the points have no size
         at = flat(lines * (0.1 * margin))
-        li, j = box_pairs(at, at, flat(lo2), flat(hi2), margin, cell=cell)
+        li, j = box_pairs(at, at, flat(lo2), flat(hi2), margin)      # (the grid sized by the faces)
         n = count[li]
         i = order[np.repeat(first[li], n) + np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)]
         j = np.repeat(j, n)

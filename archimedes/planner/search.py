@@ -196,7 +196,7 @@ class Controller:
         waiting = {x: len(before[x]) for x in self.items}
         frontier = {x for x in self.items if not before[x]}
 
-        def candidates(prefix, placed):
+        def candidates():
             ready = sorted(frontier, key=lambda x: (rank[x] + hint.get(x, 0.0), x))
             seen, out_ = set(), []
             for x in ready:
@@ -308,7 +308,7 @@ class Controller:
                     return False
             cut_before = pruned[0]
             found = False
-            for x in candidates(prefix, placed):
+            for x in candidates():
                 if out.sequence is not None and not optimise:
                     raise Budget
                 if over_budget():
