@@ -11,11 +11,16 @@ Rule files import these with ``from archimedes.knowledge_base.facts import *``.
 from archimedes.experta_compat import Fact, Field
 from archimedes.transforms import direction_name as _dir
 
-def _and(names, most: int = 20) -> str:
-    # a long list (the parts placed at step 900) named by its first few and a count
+# a list of more names than this (the parts placed at step 900) is written as its first
+# ones and a count, in the sentences and in the facts as declared: a firing's words would
+# be a page long, and a plan's size grow with the square of its parts
+LONG_LIST = 20
+
+
+def _and(names) -> str:
     names = [str(n) for n in names]
-    if len(names) > most:
-        names = names[:most - 1] + [f"{len(names) - most + 1} others"]
+    if len(names) > LONG_LIST:
+        names = names[:LONG_LIST - 1] + [f"{len(names) - LONG_LIST + 1} others"]
     names = ["the table" if n == "table" else n for n in names]
     return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1] if names else "nothing"
 

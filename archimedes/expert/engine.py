@@ -20,7 +20,7 @@ from pathlib import Path
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
 from ..errors import ArchimedesError, InputError
 from ..experta_compat import KnowledgeEngine, Rule
-from ..knowledge_base.facts import sentence
+from ..knowledge_base.facts import LONG_LIST, sentence
 from ..resources import data_dir
 
 
@@ -191,17 +191,11 @@ def describe(fact) -> str:
     return f"{type(fact).__name__}({items})"
 
 
-# a tuple of more members than this is written as its first ones and a count (the parts
-# placed at step 900 would make each firing's facts a page long, and a plan's size grow
-# with the square of its parts)
-SHORT_TUPLE = 20
-
-
 def _short(v):
     if isinstance(v, float):
         return f"{v:.4g}"
-    if isinstance(v, tuple) and len(v) > SHORT_TUPLE:
-        return "(" + ", ".join(_short(x) for x in v[:SHORT_TUPLE - 1]) + f", ... {len(v) - SHORT_TUPLE + 1} more)"
+    if isinstance(v, tuple) and len(v) > LONG_LIST:           # as the sentences write it
+        return "(" + ", ".join(_short(x) for x in v[:LONG_LIST - 1]) + f", ... {len(v) - LONG_LIST + 1} more)"
     if isinstance(v, tuple) and v and all(isinstance(x, float) for x in v):
         return "(" + ", ".join(f"{x:.3g}" for x in v) + ")"
     return repr(v)

@@ -166,7 +166,10 @@ def least_cost(asm, ops: list[dict], remaining, orientation: str, fixtures, para
         return ("part", asm.parts[item].signature, memo[item], _tool_in(asm, item, standing, params, memo))
 
     # (a key no part's name makes)
-    tally = memo.setdefault(("items to come", standing, None), _Tally(kind_of)).of(remaining)
+    key = ("items to come", standing, None)
+    if key not in memo:
+        memo[key] = _Tally(kind_of)
+    tally = memo[key].of(remaining)
     alike: dict = {}
     needed, staying, least = set(), set(), now_total
     for kind, k in sorted(tally.items(), key=repr):
