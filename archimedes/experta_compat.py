@@ -37,6 +37,7 @@ for free because the loader imports this module first.
 
 import collections
 import collections.abc
+import operator
 from contextlib import suppress
 
 if not hasattr(collections, "Mapping"):
@@ -114,24 +115,38 @@ class _Side:
         self.kind = kind
         self.buckets: dict = {(): kind()}
         self.keys: tuple = ()
+        self.key_of = _no_key
         self.names: frozenset | None = None      # the variables its tokens bind
         self.seen: frozenset | None = None       # the keys of a context that binds just those
 
-    def key_of(self, context: dict) -> tuple:
-        return tuple(context[k] for k in self.keys)
+    def set_keys(self, keys: tuple) -> None:
+        """Bucket by the values of ``keys``: ``key_of(context)`` is their tuple."""
+        self.keys = keys
+        if not keys:
+            self.key_of = _no_key
+        elif len(keys) == 1:
+            key = keys[0]
+            self.key_of = lambda context: (context[key],)
+        else:
+            self.key_of = operator.itemgetter(*keys)
 
     def bucket(self, key: tuple):
         return self.buckets.setdefault(key, self.kind())
 
     def rebucket(self, keys: tuple) -> None:
         old = [(i, b[i] if isinstance(b, dict) else None) for b in self.buckets.values() for i in b]
-        self.keys, self.buckets = keys, {(): self.kind()}
+        self.set_keys(keys)
+        self.buckets = {(): self.kind()}
         for info, count in old:
             b = self.bucket(self.key_of(dict(info.context)))
             if isinstance(b, dict):
                 b[info] = count
             else:
                 b.append(info)
+
+
+def _no_key(context: dict) -> tuple:
+    return ()
 
 
 def _reset_sides(left: type, right: type):
@@ -264,6 +279,8 @@ def _lean_tokens() -> None:
         context = bound = token.context
         for test in tests:
             match = test(fact)
+            if match is True:
+                continue
             if not match:
                 return False
             if isinstance(match, collections.abc.Mapping):

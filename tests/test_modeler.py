@@ -278,6 +278,19 @@ def test_what_is_derived_from_a_mesh_is_kept_for_those_arrays_and_read_only():
     assert g.shrink(v, f, 0.1) is not g.shrink(v, f, 0.1)      # the function itself keeps nothing
 
 
+def test_a_parts_own_solid_serves_the_queries_on_its_mesh():
+    from archimedes.model.loader import assembly_from_spec
+
+    asm = assembly_from_spec({"units": "mm", "parts": [{"name": "a", "shape": {"box": [2, 2, 2]}},
+                                        {"name": "b", "shape": {"box": [2, 2, 2]}, "pose": {"translate": [0, 0, 2]}}]}, "pair")
+    m = ManifoldModeler(asm)
+    a = asm.parts["a"]
+    assert m.collides_along("a", "b", (0, 0, 1)) and not m.collides_along("a", "b", (0, 0, -1))
+    v, f = m._mesh("a")
+    assert g._manifold_of(v, f) is a.solid                    # the part's own, not built again
+    assert g._manifold_of(v.copy(), f) is not a.solid        # equal arrays that are not the same
+
+
 def _pairwise_ray_hits(origins, direction, tris, eps=1e-9):
     """Moller-Trumbore one ray and one triangle at a time, as the textbook writes it."""
     d = np.broadcast_to(np.asarray(direction, float), origins.shape)

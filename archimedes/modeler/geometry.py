@@ -58,11 +58,18 @@ def _derived(fn):
         out = fn(*args)
         if isinstance(out, np.ndarray):
             out.flags.writeable = False
-        cache[key] = (args, out)
-        if len(cache) > _DERIVED:
-            cache.popitem(last=False)
+        remember(args, out)
         return out
 
+    def remember(args: tuple, out) -> None:
+        """Keep ``out`` as the answer for ``args`` (the most recently used)."""
+        key = tuple(id(a) if isinstance(a, np.ndarray) else a for a in args)
+        cache[key] = (args, out)
+        cache.move_to_end(key)
+        if len(cache) > _DERIVED:
+            cache.popitem(last=False)
+
+    wrapper.remember = remember
     return wrapper
 
 
@@ -473,10 +480,10 @@ def overlap_depth(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray
     vertex normals) that leaves them no common volume, to 1 % of ``upto`` by bisection.
     ``0.0`` when they do not overlap, ``inf`` when even an offset of ``upto`` leaves a
     common volume (they interpenetrate more deeply than that)."""
-    man_b = _manifold(vb, fb)
+    man_b = _manifold_of(vb, fb)
 
     def common(depth):
-        man_a = _manifold(shrink(va, fa, depth), fa) if depth > 0 else _manifold(va, fa)
+        man_a = _manifold(shrink(va, fa, depth), fa) if depth > 0 else _manifold_of(va, fa)
         if man_a is None or man_b is None:
             return np.inf
         return (man_a ^ man_b).volume()
@@ -503,6 +510,13 @@ def _manifold(vertices, faces) -> mf.Manifold | None:
 # the eroded copy and the solid of the meshes a pair's queries ask along every direction
 _eroded = _derived(shrink)
 _manifold_of = _derived(_manifold)
+
+
+def known_solid(vertices: np.ndarray, faces: np.ndarray, solid: mf.Manifold) -> None:
+    """Let the queries on the mesh ``(vertices, faces)``, these very arrays, use
+    ``solid``: its manifold3d solid, made from them elsewhere (a part's own), rather
+    than build it again."""
+    _manifold_of.remember((vertices, faces), solid)
 
 
 def _overlaps(man_a, man_b, a: _Solid, b: _Solid, offset, eps: float) -> bool:

@@ -146,6 +146,13 @@ class ManifoldModeler:
         p = self._part(name)
         return p.design_vertices, p.faces
 
+    def _solid_mesh(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """The part's mesh, whose manifold3d solid the geometry's queries then take from
+        the part (built once, as the pair's interference test builds it anyway)."""
+        p = self._part(name)
+        g.known_solid(p.design_vertices, p.faces, p.solid)
+        return p.design_vertices, p.faces
+
     # --- queries ----------------------------------------------------------------------
     def interference(self, a: str, b: str) -> float:
         return float((self._part(a).solid ^ self._part(b).solid).volume())
@@ -178,7 +185,7 @@ class ManifoldModeler:
         key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), query.__name__)
         if key not in self._local_along:
             contact = max(tol.contact, 2.2 * self._overlap_depth(a, b) + tol.contact)
-            self._local_along[key] = query(*self._mesh(a), *self._mesh(b), d, contact)
+            self._local_along[key] = query(*self._solid_mesh(a), *self._solid_mesh(b), d, contact)
         return self._local_along[key]
 
     def _overlap_depth(self, a: str, b: str) -> float:
@@ -189,7 +196,7 @@ class ManifoldModeler:
         if key not in self._overlaps:
             depth = 0.0
             if (self._part(a).solid ^ self._part(b).solid).volume() > tol.interference:
-                depth = g.overlap_depth(*self._mesh(a), *self._mesh(b), self.overlap_limit)
+                depth = g.overlap_depth(*self._solid_mesh(a), *self._solid_mesh(b), self.overlap_limit)
             self._overlaps[key] = depth if np.isfinite(depth) else 0.0
         return self._overlaps[key]
 

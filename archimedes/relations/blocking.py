@@ -189,10 +189,10 @@ class BlockingOracle:
         _, ext, _ = self._frame(d)
         found: list[str] = []
         nearest_far = np.inf                   # the nearest far end of a blocker that shadows A
-        for c in self.candidates(a, d):
+        for c in self.candidates(a, d):       # nearest first: by their near ends along d
             lo_c, hi_c = ext[self.index[c]]
             if lo_c >= nearest_far - tol.contact:
-                continue
+                break                          # this one and every one after lie beyond
             if self.blocked(a, c, d):
                 found.append(c)
                 if (covers is None or covers(c)) and self.shadows(a, c, d):
