@@ -499,18 +499,22 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
     step = max(1, (1 << 22) // max(1, len(nb)))
     opposed = np.concatenate([(units[i:i + step] @ nb.T).min(axis=1, initial=np.inf) < -1 + 2e-6
                               for i in range(0, len(units), step)] or [np.zeros(0, bool)])
+    # a's faces by their normal's key, each key's in ascending order
+    by_key = np.argsort(group, kind="stable")
+    starts = np.searchsorted(group[by_key], np.arange(len(keys) + 1))
     for k in np.flatnonzero((length > 0.5) & opposed):                 # not degenerate faces
         key = keys[k]
-        sa = group == k
+        sa = by_key[starts[k]:starts[k + 1]]
         n = g.unit(key)
-        sb = np.einsum("ij,j->i", nb, n) < -1 + 1e-6
-        if not sb.any():
+        sb = np.flatnonzero(np.einsum("ij,j->i", nb, n) < -1 + 1e-6)
+        if not len(sb):
             continue
-        for off in np.unique(np.round(da[sa] / tol.contact)):
-            pa = sa & (np.abs(da - off * tol.contact) <= tol.contact)
-            across = -db - off * tol.contact                 # b's face beyond a's (a gap) or inside
-            pb = sb & (across >= -1.5 * tol.contact) & (across <= gap + 1.5 * tol.contact)
-            if not pb.any():
+        da_k, db_k = da[sa], db[sb]
+        for off in np.unique(np.round(da_k / tol.contact)):
+            pa = sa[np.abs(da_k - off * tol.contact) <= tol.contact]
+            across = -db_k - off * tol.contact               # b's face beyond a's (a gap) or inside
+            pb = sb[(across >= -1.5 * tol.contact) & (across <= gap + 1.5 * tol.contact)]
+            if not len(pb):
                 continue
             if fits and _facets_on_fit(ta[pa].reshape(-1, 3), n, off * tol.contact, fits):
                 continue
