@@ -63,6 +63,7 @@ from experta import (  # noqa: E402,F401
     Rule,
 )
 
+from experta.activation import Activation  # noqa: E402
 from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
 from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
 from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
@@ -77,7 +78,7 @@ _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
                                 (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)),
-                                (Fact, ("__setitem__",)), (Field, ("validate",)))}
+                                (Fact, ("__setitem__",)), (Field, ("validate",)), (Activation, ("__hash__",)))}
 
 
 def _route_by_type() -> None:
@@ -376,6 +377,22 @@ def _lean_facts() -> None:
     _PATCHES[Field] = {"validate": validate}
 
 
+def _hashed_activations() -> None:
+    """An activation's hash worked out once: experta hashes the rule, the facts and the
+    bound values (a state's tuple of the parts placed among them) each time the
+    activation is looked up in a rule's added and removed sets and in the agenda. An
+    activation is never changed once made."""
+    original = _ORIGINAL[Activation]["__hash__"]
+
+    def hash_(self):
+        known = self.__dict__.get("_hash")
+        if known is None:
+            known = self.__dict__["_hash"] = original(self)
+        return known
+
+    _PATCHES[Activation] = {"__hash__": hash_}
+
+
 def use_fast_matcher(on: bool = True) -> None:
     """Patch experta's Rete nodes (the default), or restore experta's own methods (the
     tests compare the two). Engines built afterwards use the choice."""
@@ -390,6 +407,7 @@ _hashed_negations()
 _lean_tokens()
 _feature_check()
 _lean_facts()
+_hashed_activations()
 use_fast_matcher()
 
 __all__ = [

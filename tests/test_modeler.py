@@ -541,3 +541,13 @@ def test_box_pairs_are_every_overlapping_pair(n, m, size, margin, points, seed):
                   axis=2)
     want_i, want_j = np.nonzero(meet)
     assert np.array_equal(i, want_i) and np.array_equal(j, want_j)
+
+
+def test_a_fit_reports_its_axis_as_asked_each_time():
+    """The fits' directions are worked out once per part turn and direction, by the
+    direction's bits: -0.0 is not 0.0 in what the plan writes."""
+    m = ManifoldModeler(load_assembly("plug_socket"))
+    for d in ((0.0, 0.0, 1.0), (-0.0, -0.0, 1.0), (0.0, 0.0, 1.0)):
+        assert repr(m.fit("plug", "socket", d).axis) == repr(tuple(d))
+    assert m.fit("plug", "socket", (0.0, 0.0, -1.0)) is None
+    assert m.fit("plug", "socket", (0.0, 0.0, 2.0)).axis == (0.0, 0.0, 1.0)

@@ -126,6 +126,7 @@ class ManifoldModeler:
         self._overlaps: dict[tuple, float] = {}
         self._rays: dict[tuple, np.ndarray] = {}
         self._pair_keys: dict[tuple[str, str], tuple] = {}
+        self._directions: dict[tuple, tuple] = {}
         limits = model_tolerances()
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
@@ -200,10 +201,23 @@ class ManifoldModeler:
             self._overlaps[key] = depth if np.isfinite(depth) else 0.0
         return self._overlaps[key]
 
-    def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
-        d = g.unit(direction)
+    def _direction(self, a: str, direction) -> tuple:
+        """``direction`` made a unit vector, as a tuple, and in ``a``'s frame (rounded, a
+        cache key): worked out once for parts turned exactly alike (the planner asks for
+        the fits of every part it places along each of its ways out)."""
         world_from_a = self._part(a).world_from_part
-        key = self._pair_key(a, b) + (_rounded(world_from_a[:3, :3].T @ d).tobytes(), "fit")
+        key = (world_from_a[:3, :3].tobytes(), np.asarray(direction, float).tobytes())   # (-0.0 is not 0.0)
+        found = self._directions.get(key)
+        if found is None:
+            d = g.unit(direction)
+            d.flags.writeable = False
+            found = self._directions[key] = (d, _t(d), _rounded(world_from_a[:3, :3].T @ d).tobytes())
+        return found
+
+    def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
+        d, axis, local = self._direction(a, direction)
+        world_from_a = self._part(a).world_from_part
+        key = self._pair_key(a, b) + (local, "fit")
         if key not in self._local_along:         # kept in a's frame, for congruent pairs
             # erode a by the pair's tessellation overlap only (exact parts are not eroded)
             limits = replace(self.fit_limits, overlap_mm=1.1 * self._overlap_depth(a, b))
@@ -215,7 +229,7 @@ class ManifoldModeler:
         if found is None:
             return None
         point = _t(apply(world_from_a, np.array([found.point]))[0])
-        return Contact(a, b, "fit", 0.0, point, axis=_t(d), clearance=found.clearance,
+        return Contact(a, b, "fit", 0.0, point, axis=axis, clearance=found.clearance,
                        role=found.role, engagement=found.engagement)
 
     def _pair_key(self, a: str, b: str) -> tuple:
