@@ -26,7 +26,8 @@ node a field, runs in one activation (:func:`_chain`). A field test splits its f
 path once, and logs no line for each test (:func:`_feature_check`; experta's
 ``watchers.MATCH`` then logs nothing either). A fact's plain values are stored, and
 checked against its fields' types, without a dispatch and a schema object a value
-(:func:`_lean_facts`).
+(:func:`_lean_facts`). An activation's hash, which takes in every value its rule bound,
+is worked out once (:func:`_hashed_activations`).
 
 They are patched into experta's classes here, once, before any engine is built.
 
