@@ -126,7 +126,8 @@ class ManifoldModeler:
         self._overlaps: dict[tuple, float] = {}
         self._rays: dict[tuple, np.ndarray] = {}
         self._pair_keys: dict[tuple[str, str], tuple] = {}
-        self._directions: dict[tuple, tuple] = {}
+        self._directions: dict[bytes, tuple] = {}
+        self._locals: dict[tuple, bytes] = {}
         limits = model_tolerances()
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
@@ -182,8 +183,7 @@ class ManifoldModeler:
         pairs. Parts whose mating faces overlap by tessellation (the loader lets through
         overlaps thinner than the overlap tolerance) are tested with a contact tolerance
         that erodes the overlap away, so that it reads as touching."""
-        rotation = self._part(a).world_from_part[:3, :3]
-        key = self._pair_key(a, b) + (_rounded(rotation.T @ np.asarray(d)).tobytes(), query.__name__)
+        key = self._pair_key(a, b) + (self._local(a, d), query.__name__)
         if key not in self._local_along:
             contact = max(tol.contact, 2.2 * self._overlap_depth(a, b) + tol.contact)
             self._local_along[key] = query(*self._solid_mesh(a), *self._solid_mesh(b), d, contact)
@@ -201,23 +201,33 @@ class ManifoldModeler:
             self._overlaps[key] = depth if np.isfinite(depth) else 0.0
         return self._overlaps[key]
 
-    def _direction(self, a: str, direction) -> tuple:
-        """``direction`` made a unit vector, as a tuple, and in ``a``'s frame (rounded, a
-        cache key): worked out once for parts turned exactly alike (the planner asks for
-        the fits of every part it places along each of its ways out)."""
-        world_from_a = self._part(a).world_from_part
-        key = (world_from_a[:3, :3].tobytes(), np.asarray(direction, float).tobytes())   # (-0.0 is not 0.0)
+    def _local(self, a: str, d) -> bytes:
+        """The unit vector ``d`` in ``a``'s frame, rounded: what a pair query's answer,
+        kept in a's frame, is keyed by. Worked out once for parts turned exactly alike and
+        the same direction (by its bits)."""
+        rotation = self._part(a).world_from_part[:3, :3]
+        key = (rotation.tobytes(), np.asarray(d, float).tobytes())
+        found = self._locals.get(key)
+        if found is None:
+            found = self._locals[key] = _rounded(rotation.T @ np.asarray(d, float)).tobytes()
+        return found
+
+    def _direction(self, direction) -> tuple[np.ndarray, tuple]:
+        """``direction`` made a unit vector, and that as a tuple: worked out once for each
+        direction, by its bits (the planner asks for the fits of every part it places along
+        each of its ways out)."""
+        key = np.asarray(direction, float).tobytes()
         found = self._directions.get(key)
         if found is None:
             d = g.unit(direction)
             d.flags.writeable = False
-            found = self._directions[key] = (d, _t(d), _rounded(world_from_a[:3, :3].T @ d).tobytes())
+            found = self._directions[key] = (d, _t(d))
         return found
 
     def fit(self, a: str, b: str, direction: Sequence[float]) -> Contact | None:
-        d, axis, local = self._direction(a, direction)
+        d, axis = self._direction(direction)
         world_from_a = self._part(a).world_from_part
-        key = self._pair_key(a, b) + (local, "fit")
+        key = self._pair_key(a, b) + (self._local(a, d), "fit")
         if key not in self._local_along:         # kept in a's frame, for congruent pairs
             # erode a by the pair's tessellation overlap only (exact parts are not eroded)
             limits = replace(self.fit_limits, overlap_mm=1.1 * self._overlap_depth(a, b))
