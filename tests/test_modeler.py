@@ -469,17 +469,19 @@ def test_the_bounding_sphere_is_the_smallest_that_holds_every_point(seed):
         assert r == pytest.approx(_smallest_sphere_by_brute_force(pts), rel=1e-7, abs=1e-9)
 
 
-@pytest.mark.parametrize("name", ["pattern_wheel", "stack_12"])
+@pytest.mark.parametrize("name", ["pattern_wheel", "stack_12", "gearbox"])
 def test_fits_dismissed_by_their_boxes_are_those_the_height_fields_dismiss(name, monkeypatch):
     """The fits' box test (issue 21): every pair near enough to guide, along each axis,
-    has the same fit (or none) whether or not the pairs whose shifted boxes never meet
-    are dismissed before their height fields are rasterised; and some are."""
+    has the same fit (or none) whether or not the pairs whose shifted boxes hold no
+    common pixel centre are dismissed before their height fields are rasterised (parts
+    that merely touch, moved along their common face, among them); and some are."""
     import archimedes.modeler.fits as fits
     from archimedes.constants import model_tolerances
     from archimedes.model.generate import FAMILIES
     from archimedes.model.loader import assembly_from_spec
 
-    asm = assembly_from_spec(FAMILIES["stack"](12), name) if name == "stack_12" else load_assembly(name)
+    family, _, size = name.partition("_")
+    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
     limits = model_tolerances()
     axes = [tuple(float(x) for x in s * np.eye(3)[i]) for i in range(3) for s in (1, -1)]
     pairs = [(a, b, d) for a in asm.names for b in sorted(asm.fit_mates(a, limits)) for d in axes]
@@ -501,6 +503,35 @@ def test_fits_dismissed_by_their_boxes_are_those_the_height_fields_dismiss(name,
     without = every_fit()
     assert with_boxes == without
     assert any(dismissed) and any(f is not None for f in with_boxes)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.tuples(*[st.integers(-12, 12)] * 4), st.tuples(*[st.integers(4, 40)] * 4), st.integers(-3, 3),
+       st.integers(-3, 3), st.sampled_from([0.05, 0.07]), st.floats(0.0, 1.0))
+def test_a_box_test_that_dismisses_a_shift_leaves_no_common_pixel(at, size, di, dj, h, phase):
+    """The fits' box test (issue 21) dismisses a shift of A only when no pixel centre
+    lies in both A's box, shifted, and B's: then the height fields share no pixel there.
+    The boxes are placed in quarter pixels, so they touch, miss and overlap by less than
+    a pixel, on the rows of centres and between them."""
+    import trimesh
+
+    from archimedes.modeler.fits import _may_be_guided, _shifted_exit
+    from archimedes.modeler.heightfield import envelope
+
+    q = h / 4
+    ax, ay, bx, by = (v * q for v in at)
+    a = trimesh.creation.box(extents=(size[0] * q, size[1] * q, 1.0))
+    b = trimesh.creation.box(extents=(size[2] * q, size[3] * q, 1.0))
+    ta = a.triangles + (ax, ay, 0.0)
+    tb = b.triangles + (bx, by, -0.5)
+    origin = np.array([-20 * q - (phase + 0.5) * h, -20 * q - (phase + 0.5) * h])
+    shape = (int(np.ceil(40 * q / h)) + 3, int(np.ceil(40 * q / h)) + 3)
+    bottom_a = envelope(ta, *origin, h, shape, upper=False)
+    top_b = envelope(tb, *origin, h, shape, upper=True)
+    va, vb = ta.reshape(-1, 3)[:, :2], tb.reshape(-1, 3)[:, :2]
+    one = ((di, dj), (di, dj))
+    if not _may_be_guided(va.min(axis=0), va.max(axis=0), vb.min(axis=0), vb.max(axis=0), [one], h, origin):
+        assert _shifted_exit(top_b, bottom_a, di, dj) == -np.inf
 
 
 @settings(max_examples=200, deadline=None)

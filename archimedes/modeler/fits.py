@@ -84,18 +84,24 @@ def _shifted_exit(top_b: np.ndarray, bottom_a: np.ndarray, di: int, dj: int) -> 
     return float(diff.max()) if len(diff) else -np.inf
 
 
-def _may_be_guided(alo, ahi, blo, bhi, lines, h: float) -> bool:
+def _may_be_guided(alo, ahi, blo, bhi, lines, h: float, origin) -> bool:
     """Whether A, shifted both ways along one of the ``lines`` (pixel offsets of pitch
     ``h``), could meet B each way, from their boxes across ``d`` (``alo``, ``ahi`` for
-    A, ``blo``, ``bhi`` for B). The height fields hold values only at pixel centres in
-    each solid's shadow (A's box holds that of A eroded), so a shifted A meets B only
-    where its box, shifted, meets B's: a pair for which this is false is not in a fit,
-    and is dismissed without rasterising (most pairs near each other are not in one)."""
+    A, ``blo``, ``bhi`` for B). The height fields hold values only at pixel centres
+    (``origin + (i + 0.5) h``) in each solid's shadow (A's box holds that of A eroded),
+    and the shifts are whole pixels, so a shifted A meets B only at a pixel centre
+    inside both its box, shifted, and B's: a pair for which there is none is not in a
+    fit, and is dismissed without rasterising. Most pairs near each other are not in
+    one; many merely touch (a disk on the disk below it, moved sideways), their boxes
+    meeting along a line between two rows of centres."""
     eps = 1e-9 * (1.0 + float(np.max(np.abs(np.r_[alo, ahi, blo, bhi]))))
 
     def meets(di: int, dj: int) -> bool:
         shift = np.array([di, dj], float) * h
-        return bool(np.all(np.maximum(alo + shift, blo) <= np.minimum(ahi + shift, bhi) + eps))
+        lo = np.maximum(alo + shift, blo) - eps
+        hi = np.minimum(ahi + shift, bhi) + eps
+        # the first and last centres within [lo, hi] on each axis (the envelopes' rule)
+        return bool(np.all(np.ceil((lo - origin) / h - 0.5) <= np.floor((hi - origin) / h - 0.5)))
 
     return any(meets(*one) and meets(*other) for one, other in lines)
 
@@ -120,7 +126,7 @@ def sliding_fit(va, fa, vb, fb, d, limits: FitLimits, gap: float) -> SlidingFit 
     k = int(np.ceil(s / h))
     kd = int(np.ceil(s / h / np.sqrt(2)))
     lines = [((k, 0), (-k, 0)), ((0, k), (0, -k)), ((kd, kd), (-kd, -kd)), ((kd, -kd), (-kd, kd))]
-    if not _may_be_guided(pa[:, :2].min(axis=0), pa[:, :2].max(axis=0), blo, bhi, lines, h):
+    if not _may_be_guided(pa[:, :2].min(axis=0), pa[:, :2].max(axis=0), blo, bhi, lines, h, lo):
         return None                                   # free sideways both ways on every line
     shape = np.ceil((hi - lo) / h).astype(np.int64)
     # only the window over B's shadow, widened by the largest shift (k h < s + h), is ever
