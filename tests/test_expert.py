@@ -247,6 +247,34 @@ def test_backing_up_inside_a_group_declares_no_earlier_layer_again(wheel, back_t
     assert judged == fresh.check_step(GOOD[:back_to], GOOD[back_to], "+z", layers)
 
 
+def in_order(engine):
+    """The facts an engine holds, each by its fields, in the order of their ids."""
+    return [repr(sorted((k, v) for k, v in f.as_dict().items() if k != "__factid__"))
+            for _, f in sorted(engine.facts.items())]
+
+
+def test_going_on_down_the_path_keeps_what_the_step_concluded(wheel):
+    """A search that takes the step it has just judged (issue 21) keeps the facts that
+    step concluded where they are, and declares only its Placed fact after them: the
+    engine then holds what a fresh engine given the longer prefix holds, fact for fact
+    and in the same order, and judges the next step as that engine does."""
+    ev = evaluator(wheel, disabled=NO_TABLE)
+    prefixed = ev._prefix_engine("+z")
+    taken = []
+    take = prefixed._take_judged
+    prefixed._take_judged = lambda: taken.append(1) or take()
+    steps = []
+    for k, item in enumerate(GOOD):
+        judged = ev.check_step(GOOD[:k], item, "+z", [s.concluded for s in steps])
+        layers = [s.concluded for s in steps]
+        fresh = evaluator(wheel, disabled=NO_TABLE)
+        assert judged == fresh.check_step(GOOD[:k], item, "+z", layers), item
+        assert in_order(prefixed.engine) == in_order(fresh._prefix_engine("+z").engine), item
+        steps.append(judged)
+    assert len(taken) == len(GOOD) - 1
+    assert ev.conclude(GOOD, "+z", steps).operators == evaluator(wheel, disabled=NO_TABLE).evaluate(GOOD).operators
+
+
 FORGETFUL = """
 from archimedes.expert import RuleSet
 from archimedes.experta_compat import AS, MATCH, TEST, Rule

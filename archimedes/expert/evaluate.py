@@ -209,6 +209,7 @@ class Evaluator:
         result.disturbs = prefixed.pending is not None
         if result.feasible:         # a step that can be taken: its layer
             result.concluded = _concluded(engine, prefixed.marks[-1], facts)
+            prefixed.judged = (item, facts, result.concluded)
         return result
 
     def check_turn(self, prefix: list[str], orientation: str, concluded: list[tuple] | None = None) -> StepResult:
@@ -294,15 +295,16 @@ class Evaluator:
 class _PrefixEngine:
     """An engine holding the static facts and a prefix's facts, one layer an item.
 
-    Backtracking retracts the layers past the prefix kept. A rule may retract (or
-    modify) a fact of an earlier layer, as the operators' grouping does when the next
-    identical part is placed: when the later layer goes, the facts it took from the
-    last layer kept are declared again, as copies, at that layer's end, and the rules'
-    activations on them are dropped, since every one of them fired when the fact was
-    first declared (a layer's run empties the agenda). The engine then holds what
-    declaring the kept prefix afresh would give, but for the ids of those copies. A fact
-    taken from an earlier layer has that layer and the ones after it declared again;
-    one taken from the static facts starts the engine again from them."""
+    Backtracking retracts the layers past the prefix kept; going on down a path makes
+    the step judged last a layer in place (its own facts go, its conclusions stay). A
+    rule may retract (or modify) a fact of an earlier layer, as the operators' grouping
+    does when the next identical part is placed: when the later layer goes, the facts it
+    took from the last layer kept are declared again, as copies, at that layer's end,
+    and the rules' activations on them are dropped, since every one of them fired when
+    the fact was first declared (a layer's run empties the agenda). The engine then
+    holds what declaring the kept prefix afresh would give, but for the ids of those
+    copies. A fact taken from an earlier layer has that layer and the ones after it
+    declared again; one taken from the static facts starts the engine again from them."""
 
     def __init__(self, key, engine, static_facts):
         self.key, self.engine = key, engine          # a reset engine (Evaluator._engine)
@@ -319,6 +321,7 @@ class _PrefixEngine:
         self.marks = [self._top()]       # marks[i]: the first fact id of layer i (marks[-1]: past the last)
         self.lost: list[list] = []       # per layer: (layer, id, fact) of each earlier layer's fact it retracted
         self.pending: list | None = None  # the same, for the step judged since the last set_prefix (None: none)
+        self.judged: tuple | None = None  # (item, its facts, its conclusions) of a feasible step judged since
 
     def _top(self) -> int:
         return _next_id(self.engine)
@@ -364,6 +367,9 @@ class _PrefixEngine:
         return it with its firings cleared. A layer is what judging the item's step
         concluded (``concluded``), then its Placed and Welded facts, and what the rules
         conclude from those, as :meth:`Evaluator.evaluate` leaves a step."""
+        if self._takes_judged(prefix, concluded):
+            return self._take_judged()
+        self.judged = None
         keep = _common(prefix, self.items, concluded, self.layers)
         # what the runs that go (the step judged last, the layers past keep) took from
         # the last layer kept comes back to it; a fact taken from an earlier layer has
@@ -402,6 +408,36 @@ class _PrefixEngine:
         engine.firings = []
         return engine
 
+    def _takes_judged(self, prefix: list[str], concluded: list[tuple]) -> bool:
+        """Whether ``prefix`` is the prefix held with the step judged since as its next
+        item, concluding what it concluded then (the search going on down its path),
+        and that step's run took no fact of an earlier layer."""
+        if self.judged is None or self.pending is not None or len(prefix) != len(self.items) + 1:
+            return False
+        item, _, layer = self.judged
+        return (prefix[-1] == item and concluded[-1] is layer and prefix[:-1] == self.items
+                and concluded[:-1] == self.layers)
+
+    def _take_judged(self):
+        """The judged step becomes the last layer, as :meth:`Evaluator.evaluate` takes a
+        step: its own facts go, its conclusions stay where they are (declaring copies of
+        them in their place gives the same facts, in the same order), and its Placed and
+        Welded facts follow them."""
+        item, facts, layer = self.judged
+        self.judged = None
+        engine = self.engine
+        engine.retract_all([f["__factid__"] for f in facts if f.get("__factid__") in engine.facts])
+        placed = [Placed(item=item, step=len(self.items), after=len(self.items) - 1)]
+        if item.startswith("weld:"):
+            placed.append(Welded(weld=item[5:]))
+        engine.declare(*placed)
+        self.lost.append(self._watched_run())
+        self.items.append(item)
+        self.layers.append(layer)
+        self.marks.append(self._top())
+        engine.firings = []
+        return engine
+
 
 def _common(items: list, mine: list, layers: list, my_layers: list) -> int:
     """How many layers two prefixes share from the start: the same items with the same
@@ -430,8 +466,9 @@ def _evaluation(engine, sequence, orientation: str, steps: list[StepResult]) -> 
 
 def _concluded(engine, since: int, declared) -> tuple:
     """The facts in ``engine`` from id ``since`` on that are not the facts ``declared``
-    for the step: what the rules concluded, for the step's layer (declared as copies
-    when the layer is: the engine retracts these)."""
+    for the step: what the rules concluded, for the step's layer (kept where they are
+    when the search takes the step next; declared as copies when the layer is declared
+    again, the engine having retracted these)."""
     mine = {id(f) for f in declared}
     out = []
     for fid in reversed(engine.facts):             # ids ascend: newest first, down to since
