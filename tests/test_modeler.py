@@ -388,6 +388,71 @@ def test_planar_patches_skipped_as_facets_of_a_fit_are_those_the_fit_filter_drop
     assert skipped > 0
 
 
+@pytest.mark.parametrize("name", ["pattern_wheel", "gearbox", "stack_12", "automate_00077", "factory_rect"])
+def test_planar_patches_found_past_the_facing_planes_broad_phase_are_all_there_are(name, monkeypatch):
+    """The planar contacts' broad phase (issue 21) looks at a normal of A's faces only
+    where some face of B opposes it in a plane within reach of one of A's planes: every
+    pair near each other has the same patches with it and without it, and it dismisses
+    some normals that B's faces oppose (a disk's side facets, opposite the facets of
+    the holes in the disk below)."""
+    import archimedes.modeler.manifold_modeler as mm
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    family, _, size = name.partition("_")
+    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
+    m = ManifoldModeler(asm)
+    facing = mm._facing_planes
+    dismissed = []
+
+    def counted(units, group, da, nb, db, gap):
+        live = facing(units, group, da, nb, db, gap)
+        opposed = (units @ nb.T).min(axis=1, initial=np.inf) < -1 + 2e-6
+        dismissed.append(int((opposed & ~live).sum()))
+        return live
+
+    pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
+             if mm._boxes_near(m._mesh(a)[0], m._mesh(b)[0], 2 * m.gap)]
+    monkeypatch.setattr(mm, "_facing_planes", counted)
+    found = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    monkeypatch.setattr(mm, "_facing_planes", lambda units, *_: np.ones(len(units), bool))
+    every = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    assert found == every
+    assert sum(map(len, found)) > 0 and sum(dismissed) > 0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.floats(-50, 50)), min_size=1, max_size=8),
+       st.lists(st.tuples(st.integers(0, 3), st.floats(-50, 50), st.sampled_from([-1.7, -1.5, -1.0, 0.0, 0.5, 1.0,
+                                                                                  1.4, 1.6, 30.0])),
+                min_size=1, max_size=8),
+       st.sampled_from([0.0, 0.1, 0.5]))
+def test_the_facing_planes_broad_phase_keeps_every_normal_the_patch_test_would_try(a_faces, b_faces, gap):
+    """The planar contacts' broad phase (issue 21) keeps every normal of A's faces for
+    which the patch test finds faces of B in reach: some face of B opposes it, in a plane
+    whose level, against one of A's planes of that normal (rounded as the test rounds
+    them), lies within the test's window (B's face up to 1.5 contact tolerances behind
+    A's, or across a gap of up to ``gap`` and 1.5 tolerances). B's planes are placed on
+    and around the window's two ends, in contact tolerances."""
+    import archimedes.modeler.manifold_modeler as mm
+
+    c = tol.contact
+    units = np.array([[0, 0, 1.0], [0, 1.0, 0], [0.6, 0.8, 0], [1.0, 0, 0]])
+    group = np.array([k for k, _ in a_faces])
+    da = np.array([level for _, level in a_faces])
+    # B's face k opposes A's normal k; its plane is put against one of A's planes
+    nb = -units[[k for k, _, _ in b_faces]]
+    db = np.array([-(np.round(da[i % len(da)] / c) * c + (gap if t > 0 else 0.0) + t * c)
+                   for i, (_, _, t) in enumerate(b_faces)])
+    live = mm._facing_planes(units, group, da, nb, db, gap)
+    for k in range(len(units)):
+        offs = np.unique(np.round(da[group == k] / c))
+        sb = np.flatnonzero(nb @ units[k] < -1 + 1e-6)
+        across = -db[sb][:, None] - offs[None, :] * c
+        tried = bool(np.any((across >= -1.5 * c) & (across <= gap + 1.5 * c)))
+        assert live[k] or not tried, k
+
+
 @pytest.mark.parametrize("name", ["pattern_wheel", "automate_00255"])
 def test_smooth_face_groups_are_the_connected_components_of_smoothly_joined_faces(name):
     """The contacts' face groups (issue 21: numpy label propagation) are the connected

@@ -128,6 +128,7 @@ class ManifoldModeler:
         self._pair_keys: dict[tuple[str, str], tuple] = {}
         self._directions: dict[bytes, tuple] = {}
         self._locals: dict[tuple, bytes] = {}
+        self._footprints: dict[tuple, tuple] = {}
         limits = model_tolerances()
         self.gap = limits.gap
         self.overlap_limit = limits.overlap_depth
@@ -309,11 +310,17 @@ class ManifoldModeler:
                           _t(hi + shift), _t(c + shift), round(float(r), 9))
 
     def footprint(self, a: str, down) -> tuple[float, list[list[float]]]:
-        d = g.unit(down)
-        v, _ = self._mesh(a)
-        level = v @ d
-        low = v[level >= level.max() - tol.contact]
-        return self._hull_area(low, d)
+        # worked out once a part and direction (the planner asks for the foot of every
+        # free-standing column at each step that tops one)
+        key = (a, np.asarray(down, float).tobytes())
+        if key not in self._footprints:
+            d = g.unit(down)
+            v, _ = self._mesh(a)
+            level = v @ d
+            low = v[level >= level.max() - tol.contact]
+            self._footprints[key] = self._hull_area(low, d)
+        area, outline = self._footprints[key]
+        return area, [list(p) for p in outline]
 
     @staticmethod
     def _hull_area(points: np.ndarray, normal: np.ndarray) -> tuple[float, list[list[float]]]:
@@ -516,17 +523,13 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
     out = []
     keys, group = np.unique(key_a, axis=0, return_inverse=True)
     group = group.ravel()
-    # only the normals some face of b opposes (a broad phase, by twice the margin of the
-    # test below) are looked at: a wheel's hundreds of facet normals face no other part
     length = np.linalg.norm(keys, axis=1)
     units = keys / np.where(length > 0.5, length, 1.0)[:, None]
-    step = max(1, (1 << 22) // max(1, len(nb)))
-    opposed = np.concatenate([(units[i:i + step] @ nb.T).min(axis=1, initial=np.inf) < -1 + 2e-6
-                              for i in range(0, len(units), step)] or [np.zeros(0, bool)])
     # a's faces by their normal's key, each key's in ascending order
     by_key = np.argsort(group, kind="stable")
     starts = np.searchsorted(group[by_key], np.arange(len(keys) + 1))
-    for k in np.flatnonzero((length > 0.5) & opposed):                 # not degenerate faces
+    live = _facing_planes(units, group, da, nb, db, gap)
+    for k in np.flatnonzero((length > 0.5) & live):                 # not degenerate faces
         key = keys[k]
         sa = by_key[starts[k]:starts[k + 1]]
         n = g.unit(key)
@@ -560,6 +563,42 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
             point = cx * u + cy * w + off * tol.contact * n
             out.append(Contact(a, b, "planar", round(float(area), 6), _t(point), normal=_t(n)))
     return out
+
+
+def _facing_planes(units, group, da, nb, db, gap: float) -> np.ndarray:
+    """For each normal key of A's faces (``units``, the faces' ``group``, their planes'
+    offsets ``da``), whether some face of B opposes it in a plane within the patch test's
+    reach of one of A's planes of that key (a broad phase, by twice the margins of the
+    test in :func:`_planar_contacts`, which decides): a wheel's hundreds of facet normals,
+    and a disk's facets opposite the facets of the holes in the disk it stands on, face
+    no plane of the other part. ``(len(units),)`` bool."""
+    c = tol.contact
+    # the key and face of each opposing pair (A's key, B's face), a block of keys at a time
+    step = max(1, (1 << 22) // max(1, len(nb)))
+    keys, faces = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    for i in range(0, len(units), step):
+        opposing = units[i:i + step] @ nb.T < -1 + 2e-6
+        rows = np.flatnonzero(opposing.any(axis=1))
+        k, j = np.nonzero(opposing[rows])
+        keys.append(rows[k] + i)
+        faces.append(j)
+    key, face = np.concatenate(keys), np.concatenate(faces)
+    live = np.zeros(len(units), bool)
+    if not len(key):
+        return live
+    # A's planes of each key (as the test rounds them) on one line, sorted by key then
+    # level (the keys apart by more than any level and reach); each opposing face of B
+    # looks for one within [its level - gap - 1.5c, its level + 1.5c]
+    level = np.round(da / c) * c
+    span = 2.0 * (float(np.abs(level).max()) + float(np.abs(db).max()) + gap) + 10.0
+    flat = np.unique(group * span + level)
+    margin = 4 * c
+    at = key * span - db[face]
+    first = np.searchsorted(flat, at - gap - 1.5 * c - margin)
+    near = first < len(flat)
+    near[near] = flat[first[near]] <= at[near] + 1.5 * c + margin
+    live[key[near]] = True
+    return live
 
 
 def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
