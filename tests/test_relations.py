@@ -377,3 +377,23 @@ def test_a_silhouette_moved_from_an_identical_part_is_the_part_s_own():
             assert (moved ^ own).area() == pytest.approx(own.area(), abs=1e-9), name
     kinds = {(asm.parts[n].signature, asm.parts[n].turn) for n in asm.names}
     assert len(oracle._projected) == 3 * len(kinds) < 3 * len(asm.names)
+
+
+def test_the_kernels_edges_come_in_the_same_order_in_every_process():
+    """The kernel's edges (issue 21: networkx's transitive reduction builds them from
+    sets, whose order follows the interpreter's string hashing, so the relations cache
+    differed from one run to the next) come in the precedence's order, whatever the
+    hash seed."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("from archimedes.model.generate import pin_stack; from archimedes.modeler import ManifoldModeler; "
+            "from archimedes.relations.analysis import _analyze, BlockingOracle; a = pin_stack(8); "
+            "print(list(_analyze(a, ManifoldModeler(a), BlockingOracle).kernel.edges))")
+    runs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                           env=dict(os.environ, PYTHONHASHSEED=str(seed))).stdout for seed in (1, 2, 3, 4)}
+    assert len(runs) == 1
+    edges = eval(runs.pop())
+    rel = analyze(pin_stack(8), ManifoldModeler(pin_stack(8)))
+    assert edges == [e for e in rel.precedence.edges if e in set(rel.kernel.edges)]

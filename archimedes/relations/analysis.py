@@ -85,9 +85,10 @@ class Relations:
 
     # --- the general case: state queries ---------------------------------------------
     def removable(self, part: str, state, direction) -> bool:
-        """Whether ``part`` leaves the set ``state`` along ``direction`` without collision."""
-        state = set(state)
-        return not self.oracle.blockers(part, direction, within=state - {part}, first=True)
+        """Whether ``part`` leaves the set ``state`` along ``direction`` without collision
+        (a part never blocks itself: the oracle's candidates are the other parts)."""
+        within = state if isinstance(state, (set, frozenset)) else set(state)
+        return not self.oracle.blockers(part, direction, within=within, first=True)
 
     def free_distance(self, part: str, direction, state=None) -> float:
         """How far ``part`` moves along ``direction`` before it meets another part of
@@ -226,8 +227,12 @@ def _analyze(asm: Assembly, modeler: Modeler, oracle_type) -> Relations:
 
     precedence, unidirectional = _precedence(order, removal_dir, oracle, blocking)
     precedence.add_nodes_from(names)        # parts of a locked group have no order yet
-    kernel = nx.transitive_reduction(precedence) if nx.is_directed_acyclic_graph(precedence) else precedence.copy()
-    kernel.add_nodes_from(precedence.nodes)
+    kernel = precedence.copy()
+    if nx.is_directed_acyclic_graph(precedence):
+        # the reduction's edges in the precedence's order (networkx builds them from sets,
+        # whose order differs from one run to the next, and the cache would too)
+        reduced = nx.transitive_reduction(precedence)
+        kernel.remove_edges_from([e for e in precedence.edges if not reduced.has_edge(*e)])
     return Relations(asm.name, contacts, directions, blocking, order, removal_dir, groups,
                      precedence, kernel, unidirectional, oracle.exact_tests, oracle)
 
