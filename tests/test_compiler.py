@@ -738,3 +738,26 @@ def test_a_step_the_robot_cannot_move_along_is_refused_by_name():
     with pytest.raises(InputError, match=rf"step {k + 1} \(multi-insert pin_1, .*25\.0 deg from straight down.*"
                                          r"approach_cone_deg"):
         archimedes.compile_plan(bad, asm)
+
+
+def test_a_targets_hook_and_reference_forms_are_read_once_until_their_files_change(tmp_path):
+    """A target's hook module and reference forms are read once a process (issue 21: a
+    batch compiled every model with the hooks executed and the forms parsed again), and
+    read again when their files change: a hook edited to refuse every program is the
+    hook the next compilation takes."""
+    import shutil
+
+    folder = tmp_path / "targets" / "rapid_copy"
+    shutil.copytree(registry()["rapid"].folder, folder)
+    (folder / "target.yaml").write_text((folder / "target.yaml").read_text().replace("name: rapid", "name: rapid_copy"))
+    first, second = (registry([tmp_path / "targets"])["rapid_copy"] for _ in range(2))
+    assert first is not second
+    assert first.hook is second.hook and first.reference is second.reference
+    program = "MODULE m\nPROC main()\nENDPROC\nENDMODULE\n"
+    assert first.check(program)[0] == []
+    hook = folder / "hook.py"
+    hook.write_text(hook.read_text() + "\n\n_check = check\n\n\ndef check(text):\n    return ['1: refused'], {}\n")
+    edited = registry([tmp_path / "targets"])["rapid_copy"]
+    assert edited.hook is not first.hook and edited.check(program)[0] == ["1: refused"]
+    (folder / "reference.yaml").write_text((folder / "reference.yaml").read_text() + "\n")
+    assert registry([tmp_path / "targets"])["rapid_copy"].reference is not first.reference

@@ -110,7 +110,9 @@ def run_case(case: dict) -> None:
 
 def _import_all(case: dict) -> None:
     """Import, before any clock starts, what the stages import on first use (the
-    benchmark times the work, not the imports)."""
+    benchmark times the work, not the imports), and read the knowledge they read once a
+    process: the rule files, and the targets' hooks and reference forms, as the
+    parameters and the workcell are read before the stages."""
     import importlib
 
     import jsonschema  # noqa: F401  (plans are checked against their schema)
@@ -125,6 +127,10 @@ def _import_all(case: dict) -> None:
                  "viz.export", "viz.figures", "viz.render", "pipeline"):
         importlib.import_module(f"archimedes.{name}")
     load_rule_sets()
+    from ..compiler.skeleton import registry
+
+    for target in registry().values():
+        _ = (target.hook, target.reference)     # each kept for the process
     if case.get("simulate"):
         from ..sim import simulate  # noqa: F401
         from ..pipeline import simulate_program  # noqa: F401

@@ -99,7 +99,7 @@ class Target:
         """The folder's ``hook.py`` as a module, or ``None``."""
         if self._hook is None:
             path = self.folder / "hook.py"
-            self._hook = _load_hook(self.name, path) if path.is_file() else False
+            self._hook = _kept(path, lambda: _load_hook(self.name, path)) if path.is_file() else False
         return self._hook or None
 
     def location(self, x: float, y: float, z: float, yaw: float, tilt: float = 0.0, azimuth: float = 0.0,
@@ -132,7 +132,8 @@ class Target:
         if self._reference is None:
             from .reference import load
 
-            self._reference = load(self.folder) or False
+            path = self.folder / "reference.yaml"
+            self._reference = (_kept(path, lambda: load(self.folder)) if path.is_file() else None) or False
         return self._reference or None
 
     def check(self, text: str) -> tuple[list[str], dict]:
@@ -189,6 +190,20 @@ def _takes(fn, name: str) -> bool:
     import inspect
 
     return name in inspect.signature(fn).parameters
+
+
+_KEPT: dict[tuple, object] = {}
+
+
+def _kept(path: Path, load):
+    """``load()``, kept while the file at ``path`` is unchanged (its size and time):
+    a target's hook module and reference forms are read once a process, not once a
+    compilation (a batch compiles hundreds of models in one)."""
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _KEPT:
+        _KEPT[key] = load()
+    return _KEPT[key]
 
 
 def _load_hook(target: str, path: Path):
