@@ -87,6 +87,7 @@ class Compilation:
             for p in s.moving:
                 self.tilt[p] = tilt_of(way)
         self._frames, self._boxes = {}, {}
+        self._placed, self._clear = {}, {}      # each part's place and approach height, for every target
         self.presented_up = {p: up_of[p] if self._lean(p) is None else
                              tuple(float(x) + 0.0 for x in np.round(
                                  self.frame(up_of[p])[:3, :3].T @ self._lean(p) @ [0.0, 0.0, 1.0], 12))
@@ -182,7 +183,10 @@ class Compilation:
     def _place(self, p) -> np.ndarray:
         """The part's top where it is placed, in its leant frame (the cell's for a part
         that comes straight down)."""
-        return self._top(p, self.leant_frame(p))
+        if p not in self._placed:
+            self._placed[p] = self._top(p, self.leant_frame(p))
+            self._placed[p].flags.writeable = False
+        return self._placed[p]
 
     def grip_at(self, p, depth: float) -> np.ndarray:
         """Where the tool centre is when it sets part ``p`` down, held ``depth`` below
@@ -440,6 +444,12 @@ class Compilation:
         return {"force": press[1], "guard_di": press[0], "guard_signal": "diPress"}
 
     def _clearance(self, p, engagement: float | None = None) -> float:
+        """:meth:`_approach_height`, worked out once a part (every target asks)."""
+        if (p, engagement) not in self._clear:
+            self._clear[p, engagement] = self._approach_height(p, engagement)
+        return self._clear[p, engagement]
+
+    def _approach_height(self, p, engagement: float | None = None) -> float:
         """How far above its seat a part's approach starts: ``CLEAR``; more when the part
         is guided for longer than that on its way in (its engagement, plus the cell's
         approach margin), so that it arrives above its mate rather than inside it; and
