@@ -396,17 +396,23 @@ class _PrefixEngine:
             self._restore([fact for _, (_, fact) in sorted(taken.items())])
             self.marks[keep] = self._top()
         for step in range(keep, len(prefix)):
-            x = prefix[step]
-            layer = [f.copy() for f in concluded[step]] + [Placed(item=x, step=step, after=step - 1)]
-            if x.startswith("weld:"):
-                layer.append(Welded(weld=x[5:]))
-            engine.declare(*layer)
-            self.lost.append(self._watched_run())
-            self.items.append(x)
-            self.layers.append(concluded[step])
-            self.marks.append(self._top())
+            self._add_layer(prefix[step], concluded[step], [f.copy() for f in concluded[step]])
         engine.firings = []
         return engine
+
+    def _add_layer(self, item: str, layer: tuple, copies=()) -> None:
+        """Declare ``item``'s layer after the last one: ``copies`` of what its step
+        concluded (none when the conclusions are in the engine already), then its Placed
+        and Welded facts, and run the rules on them."""
+        step = len(self.items)
+        facts = [*copies, Placed(item=item, step=step, after=step - 1)]
+        if item.startswith("weld:"):
+            facts.append(Welded(weld=item[5:]))
+        self.engine.declare(*facts)
+        self.lost.append(self._watched_run())
+        self.items.append(item)
+        self.layers.append(layer)
+        self.marks.append(self._top())
 
     def _takes_judged(self, prefix: list[str], concluded: list[tuple]) -> bool:
         """Whether ``prefix`` is the prefix held with the step judged since as its next
@@ -427,14 +433,7 @@ class _PrefixEngine:
         self.judged = None
         engine = self.engine
         engine.retract_all([f["__factid__"] for f in facts if f.get("__factid__") in engine.facts])
-        placed = [Placed(item=item, step=len(self.items), after=len(self.items) - 1)]
-        if item.startswith("weld:"):
-            placed.append(Welded(weld=item[5:]))
-        engine.declare(*placed)
-        self.lost.append(self._watched_run())
-        self.items.append(item)
-        self.layers.append(layer)
-        self.marks.append(self._top())
+        self._add_layer(item, layer)
         engine.firings = []
         return engine
 
