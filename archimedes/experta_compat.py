@@ -27,7 +27,8 @@ path once, and logs no line for each test (:func:`_feature_check`; experta's
 ``watchers.MATCH`` then logs nothing either). A fact's plain values are stored, and
 checked against its fields' types, without a dispatch and a schema object a value
 (:func:`_lean_facts`). An activation's hash, which takes in every value its rule bound,
-is worked out once (:func:`_hashed_activations`).
+is worked out once (:func:`_hashed_activations`). The matcher gathers the agenda's
+changes from the rules that have any (:func:`_quiet_rules_skipped`).
 
 They are patched into experta's classes here, once, before any engine is built.
 
@@ -65,6 +66,7 @@ from experta import (  # noqa: E402,F401
 )
 
 from experta.activation import Activation  # noqa: E402
+from experta.matchers.rete import ReteMatcher  # noqa: E402
 from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
 from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
 from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
@@ -79,7 +81,8 @@ _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
                                 (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)),
-                                (Fact, ("__setitem__",)), (Field, ("validate",)), (Activation, ("__hash__",)))}
+                                (Fact, ("__setitem__",)), (Field, ("validate",)), (Activation, ("__hash__",)),
+                                (ReteMatcher, ("changes",)))}
 
 
 def _route_by_type() -> None:
@@ -394,6 +397,29 @@ def _hashed_activations() -> None:
     _PATCHES[Activation] = {"__hash__": hash_}
 
 
+def _quiet_rules_skipped() -> None:
+    """The matcher's changes gathered from the rules whose conflict sets changed: experta
+    asks every rule's node, each time a fact is declared or the agenda looked at, and
+    most have nothing (a rule's node hands over its added and removed activations and
+    starts new empty sets; one with both empty is passed over, in the same order)."""
+    def changes(self, adding=None, deleting=None):
+        if deleting is not None:
+            for deleted in deleting:
+                self.root_node.remove(deleted)
+        if adding is not None:
+            for added in adding:
+                self.root_node.add(added)
+        added, removed = [], []
+        for csn in self._get_conflict_set_nodes():
+            if csn.added or csn.removed:
+                c_added, c_removed = csn.get_activations()
+                added.extend(c_added)
+                removed.extend(c_removed)
+        return added, removed
+
+    _PATCHES[ReteMatcher] = {"changes": changes}
+
+
 def use_fast_matcher(on: bool = True) -> None:
     """Patch experta's Rete nodes (the default), or restore experta's own methods (the
     tests compare the two). Engines built afterwards use the choice."""
@@ -409,6 +435,7 @@ _lean_tokens()
 _feature_check()
 _lean_facts()
 _hashed_activations()
+_quiet_rules_skipped()
 use_fast_matcher()
 
 __all__ = [

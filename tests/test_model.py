@@ -346,3 +346,22 @@ def test_a_shape_spelt_as_one_built_before_is_not_built_again(monkeypatch):
         by_shape.setdefault(json.dumps(p["shape"], sort_keys=True), []).append(asm.parts[p["name"]])
     first, second = next(same for same in by_shape.values() if len(same) > 1)[:2]
     assert first.vertices is not second.vertices and np.array_equal(first.vertices, second.vertices)
+
+
+def test_a_parts_pose_of_another_is_kept_by_that_others_pose():
+    """``Part.pose_of`` is kept (issue 21: the loader's, the blocking oracle's and the
+    modeler's pair keys ask for the same pairs): it is the relative pose worked out
+    afresh for every pair, and a part of the same name posed elsewhere (another model
+    in the same process) gets its own pose, not the one kept."""
+    from dataclasses import replace
+
+    asm = load_assembly("pattern_wheel")
+    parts = list(asm.parts.values())
+    for a in parts:
+        for b in parts:
+            assert a.pose_of(b) == (np.round(np.linalg.inv(a.world_from_part) @ b.world_from_part, 9) + 0.0).tobytes()
+    a, b = asm.parts["base_disk"], asm.parts["pin_1"]
+    moved = replace(b, world_from_part=b.world_from_part.copy())
+    moved.world_from_part[:3, 3] += (1.0, 0.0, 0.0)
+    assert a.pose_of(moved) != a.pose_of(b)
+    assert a.pose_of(b) == (np.round(a.part_from_world @ b.world_from_part, 9) + 0.0).tobytes()

@@ -68,8 +68,18 @@ class Part:
     def pose_of(self, other: "Part") -> bytes:
         """``other``'s pose in this part's frame, rounded to 1e-9 (no negative zeros): with
         the two part models, what a question about the pair depends on, so that identical
-        pairs in the same relative pose (a pattern's pins in their holes) share answers."""
-        return (np.round(self.part_from_world @ other.world_from_part, 9) + 0.0).tobytes()
+        pairs in the same relative pose (a pattern's pins in their holes) share answers.
+        Kept by ``other``'s pose (the loader's, the blocking oracle's and the modeler's
+        pair keys ask for the same pairs)."""
+        key = other.world_from_part.tobytes()
+        found = self._poses.get(key)
+        if found is None:
+            found = self._poses[key] = (np.round(self.part_from_world @ other.world_from_part, 9) + 0.0).tobytes()
+        return found
+
+    @cached_property
+    def _poses(self) -> dict:
+        return {}
 
     @cached_property
     def design_vertices(self) -> np.ndarray:
