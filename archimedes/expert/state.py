@@ -36,6 +36,7 @@ class StateFacts:
         self._fits: dict[tuple, object] = {}       # (part, other, way out) -> its fit or None
         self._known: dict[tuple, list] = {}        # a step's facts but its State, by what they depend on
         self._near_parts: dict[str, frozenset] = {}
+        self._lows: dict[tuple, float] = {}        # (part, up's bytes) -> its lowest level
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
@@ -85,8 +86,13 @@ class StateFacts:
         return any(part in f.holds for f in self._here(up))
 
     def low(self, part: str, up) -> float:
-        """How high ``part``'s lowest point is along ``up`` (design frame)."""
-        return float((self.asm.parts[part].design_vertices @ up).min())
+        """How high ``part``'s lowest point is along ``up`` (design frame); kept (the
+        support surface is the base's, asked for at every step)."""
+        key = (part, np.asarray(up, float).tobytes())
+        found = self._lows.get(key)
+        if found is None:
+            found = self._lows[key] = float((self.asm.parts[part].design_vertices @ up).min())
+        return found
 
     def table(self, placed, up) -> float | None:
         """The support surface of the partial assembly ``placed`` with ``up`` up: the
