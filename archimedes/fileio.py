@@ -1,5 +1,6 @@
-"""Atomic output: a file is either absent or complete, never half-written; and file names
-made from the model's names, which never leave the folder they are written in."""
+"""Atomic output: a file is either absent or complete, never half-written; file names
+made from the model's names, which never leave the folder they are written in; and
+code and forms read from files once a process while the files are unchanged."""
 
 from __future__ import annotations
 
@@ -10,6 +11,22 @@ import tempfile
 from pathlib import Path
 
 from .errors import InputError
+
+
+_READ: dict[tuple, object] = {}
+
+
+def read_once(path: Path, load):
+    """``load()``, kept while the file at ``path`` holds the same bytes: a rule file, a
+    target's hook module and its reference forms are read once a process, not once a
+    plan or a compilation (a batch plans hundreds of models in one, and a notebook
+    re-plans after each rule edit: the edited file is read again, however soon)."""
+    import hashlib
+
+    key = (str(path.resolve()), hashlib.sha256(path.read_bytes()).hexdigest())
+    if key not in _READ:
+        _READ[key] = load()
+    return _READ[key]
 
 
 def file_stem(name: str) -> str:

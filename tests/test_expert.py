@@ -417,6 +417,25 @@ def test_a_rule_added_and_one_disabled_through_files_alone(tmp_path, run_cli):
     assert "loose_pins_limit" in out and "support_surface_below_base" in out and "disabled" in out
 
 
+def test_a_rule_file_is_imported_once_until_it_is_edited(wheel, tmp_path):
+    """A rule file is imported once a process while it holds the same bytes (issue 21:
+    each plan imported every rule file again), and again as soon as it is edited: a
+    notebook that changes a rule's limit (to a number of the same length, written at
+    once) re-plans with the new rule."""
+    from archimedes.expert.engine import load_rule_sets
+
+    (tmp_path / "loose_pins.py").write_text(LOOSE_PIN_RULE)
+    first, again = load_rule_sets([tmp_path]), load_rule_sets([tmp_path])
+    assert [c for c in first] == [c for c in again]
+    order = GOOD[:6]
+    limited = evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path]).evaluate(order)
+    assert [i["kind"] for s in limited.steps for i in s.infeasible] == ["loose_pins"]
+    (tmp_path / "loose_pins.py").write_text(LOOSE_PIN_RULE.replace("len(loose) >= 2", "len(loose) >= 9"))
+    edited = load_rule_sets([tmp_path])
+    assert edited[-1] is not first[-1]
+    assert evaluator(wheel, disabled=NO_TABLE, rule_dirs=[tmp_path]).evaluate(order).feasible
+
+
 def test_a_broken_rule_file_names_the_file_and_line(tmp_path, run_cli):
     bad = tmp_path / "bad"
     bad.mkdir()

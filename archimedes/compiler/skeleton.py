@@ -24,7 +24,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..errors import InputError
-from ..fileio import file_stem
+from ..fileio import file_stem, read_once
 from ..yamlio import Where, check_keys, read_yaml
 
 SECTION = re.compile(r"{{#(\w+)}}(.*?){{/\1}}", re.S)
@@ -99,7 +99,7 @@ class Target:
         """The folder's ``hook.py`` as a module, or ``None``."""
         if self._hook is None:
             path = self.folder / "hook.py"
-            self._hook = _kept(path, lambda: _load_hook(self.name, path)) if path.is_file() else False
+            self._hook = read_once(path, lambda: _load_hook(self.name, path)) if path.is_file() else False
         return self._hook or None
 
     def location(self, x: float, y: float, z: float, yaw: float, tilt: float = 0.0, azimuth: float = 0.0,
@@ -133,7 +133,7 @@ class Target:
             from .reference import load
 
             path = self.folder / "reference.yaml"
-            self._reference = (_kept(path, lambda: load(self.folder)) if path.is_file() else None) or False
+            self._reference = (read_once(path, lambda: load(self.folder)) if path.is_file() else None) or False
         return self._reference or None
 
     def check(self, text: str) -> tuple[list[str], dict]:
@@ -190,20 +190,6 @@ def _takes(fn, name: str) -> bool:
     import inspect
 
     return name in inspect.signature(fn).parameters
-
-
-_KEPT: dict[tuple, object] = {}
-
-
-def _kept(path: Path, load):
-    """``load()``, kept while the file at ``path`` is unchanged (its size and time):
-    a target's hook module and reference forms are read once a process, not once a
-    compilation (a batch compiles hundreds of models in one)."""
-    stat = path.stat()
-    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
-    if key not in _KEPT:
-        _KEPT[key] = load()
-    return _KEPT[key]
 
 
 def _load_hook(target: str, path: Path):

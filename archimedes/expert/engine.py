@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
 from ..errors import ArchimedesError, InputError
+from ..fileio import read_once
 from ..experta_compat import KnowledgeEngine, Rule
 from ..knowledge_base.facts import LONG_LIST, sentence
 from ..resources import data_dir
@@ -218,10 +219,11 @@ def rule_files(extra_dirs=()) -> list[Path]:
 
 
 def load_rule_sets(extra_dirs=()) -> list[type]:
-    """Import every rule file and return its :class:`RuleSet` mixins, in file order."""
+    """Import every rule file and return its :class:`RuleSet` mixins, in file order
+    (each file once a process while it is unchanged: an edited one is imported again)."""
     mixins, seen = [], {}
     for path in rule_files(extra_dirs):
-        module = _import(path)
+        module = read_once(path, lambda: _import(path))
         found = [obj for obj in vars(module).values()
                  if isinstance(obj, type) and issubclass(obj, RuleSet) and obj is not RuleSet
                  and obj.__module__ == module.__name__]
