@@ -19,8 +19,8 @@ from pathlib import Path
 
 from .. import experta_compat  # noqa: F401  (makes experta importable first)
 from ..errors import ArchimedesError, InputError
-from ..fileio import read_once
 from ..experta_compat import KnowledgeEngine, Rule
+from ..fileio import read_once
 from ..knowledge_base.facts import LONG_LIST, sentence
 from ..resources import data_dir
 
