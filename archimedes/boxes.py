@@ -6,6 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 
+def common_volume(a: np.ndarray, b: np.ndarray) -> float:
+    """The volume two boxes ``(2, 3)`` (min and max corners) have in common: a bound on
+    the common volume of any two solids inside them (a disk on the disk below, whose
+    boxes touch on a face, has none)."""
+    sides = np.minimum(a[1], b[1]) - np.maximum(a[0], b[0])
+    return float(np.prod(sides)) if sides.min() > 0 else 0.0
+
+
 def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int, int]]:
     """Index pairs whose boxes ``(n, 2, 3)``, each grown by ``margin`` on every side,
     overlap (sort and sweep on x), ascending."""

@@ -651,12 +651,16 @@ def test_a_fit_reports_its_axis_as_asked_each_time():
 
 @pytest.mark.parametrize("name", ["pattern_wheel", "stack_12", "automate_00014"])
 def test_pairs_whose_boxes_share_no_volume_are_not_intersected_for_their_overlap(name, monkeypatch):
-    """A pair's tessellation overlap (issue 21): boxes that share less than the
-    interference tolerance cannot hold a larger common volume, and are not intersected.
-    Every near pair's overlap is the same with that test and without it; the wheel's
-    and the stack's disks on the disks below are among those dismissed, and the plug
-    of 00014 still overlaps its socket (0.04 mm of tessellation)."""
+    """A pair's tessellation overlap (issue 21), in the loader's interference check and
+    in the modeler's contact tolerance: boxes that share less than the interference
+    tolerance cannot hold a larger common volume, and their parts are not intersected.
+    Every near pair's overlap, and the loader's list of overlapping pairs, are the same
+    with that test and without it; the wheel's and the stack's disks on the disks below
+    are among those dismissed, and the plug of 00014 still overlaps its socket (0.04 mm
+    of tessellation)."""
+    import archimedes.model.loader as loader
     import archimedes.modeler.manifold_modeler as mm
+    from archimedes.boxes import common_volume
     from archimedes.model.generate import FAMILIES
     from archimedes.model.loader import assembly_from_spec
 
@@ -664,23 +668,24 @@ def test_pairs_whose_boxes_share_no_volume_are_not_intersected_for_their_overlap
     asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
     pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
              if mm._boxes_near(asm.parts[a].design_vertices, asm.parts[b].design_vertices, 2 * tol.contact)]
-    box = mm._box_common_volume
     dismissed = []
 
-    def counted(sa, sb):
-        v = box(sa, sb)
+    def counted(a, b):
+        v = common_volume(a, b)
         dismissed.append(v <= 0.5 * tol.interference)
         return v
 
-    monkeypatch.setattr(mm, "_box_common_volume", counted)
+    monkeypatch.setattr(mm, "common_volume", counted)
+    monkeypatch.setattr(loader, "common_volume", counted)
     m = ManifoldModeler(asm)
-    found = [m._overlap_depth(a, b) for a, b in pairs]
-    monkeypatch.setattr(mm, "_box_common_volume", lambda *_: np.inf)
+    found, listed = [m._overlap_depth(a, b) for a, b in pairs], loader._interpenetrations(asm)
+    monkeypatch.setattr(mm, "common_volume", lambda *_: np.inf)
+    monkeypatch.setattr(loader, "common_volume", lambda *_: np.inf)
     m = ManifoldModeler(asm)
-    every = [m._overlap_depth(a, b) for a, b in pairs]
-    assert found == every
+    assert found == [m._overlap_depth(a, b) for a, b in pairs]
+    assert listed == loader._interpenetrations(asm)
     assert not all(dismissed)
     if name == "automate_00014":        # a plug in its socket: the boxes share its volume
-        assert not any(dismissed) and max(found) > 0.0
+        assert not any(dismissed) and max(found) > 0.0 and len(listed) == 1
     else:
-        assert any(dismissed) and max(found) == 0.0
+        assert any(dismissed) and max(found) == 0.0 and not listed

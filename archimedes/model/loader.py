@@ -33,7 +33,7 @@ from ..resources import data_dir, knowledge
 from ..transforms import pose
 from .assembly import Assembly, Part, Subassembly, Weld
 from .categories import default_material, infer_category, known_categories, shape_summary
-from ..boxes import overlapping_pairs
+from ..boxes import common_volume, overlapping_pairs
 from ..yamlio import Where, check_keys, number, read_yaml, vector
 
 TOP_KEYS = {"assembly", "units", "description", "scene", "parts", "subassemblies", "welds"}
@@ -417,7 +417,8 @@ def _interpenetrations(asm: Assembly) -> list[tuple[str, str, float, float, bool
         # identical parts in the same relative pose have the same common volume
         key = (a.signature, b.signature, a.pose_of(b))
         if key not in seen:
-            vol = (a.solid ^ b.solid).volume()
+            # (boxes that share less than the interference tolerance hold no larger overlap)
+            vol = (a.solid ^ b.solid).volume() if common_volume(a.bounds, b.bounds) > 0.5 * tol.interference else 0.0
             depth = (overlap_depth(a.design_vertices, a.faces, b.design_vertices, b.faces, limits.overlap_depth)
                      if vol > tol.interference else 0.0)
             smaller = min(a.solid.volume(), b.solid.volume())

@@ -9,7 +9,7 @@ from typing import Sequence
 import manifold3d as mf
 import numpy as np
 
-from ..boxes import box_pairs
+from ..boxes import box_pairs, common_volume
 from ..constants import model_tolerances, tol
 from ..errors import InputError
 from ..model.assembly import Assembly
@@ -197,10 +197,9 @@ class ManifoldModeler:
         key = self._pair_key(a, b)
         if key not in self._overlaps:
             depth = 0.0
-            # the common volume lies in both bounding boxes: boxes that share less than
-            # the interference tolerance (a disk on the disk below, boxes touching on a
-            # face) cannot overlap by more, and are not intersected
-            if _box_common_volume(self._part(a).solid, self._part(b).solid) > 0.5 * tol.interference \
+            # boxes that share less than the interference tolerance cannot hold a larger
+            # common volume: their parts are not intersected
+            if common_volume(self._part(a).bounds, self._part(b).bounds) > 0.5 * tol.interference \
                     and (self._part(a).solid ^ self._part(b).solid).volume() > tol.interference:
                 depth = g.overlap_depth(*self._solid_mesh(a), *self._solid_mesh(b), self.overlap_limit)
             self._overlaps[key] = depth if np.isfinite(depth) else 0.0
@@ -510,14 +509,6 @@ def _canonical_axis(axis: np.ndarray) -> np.ndarray:
 def _t(x) -> tuple:
     """A plain tuple of floats (numpy scalars do not serialise)."""
     return tuple(float(v) for v in np.round(np.asarray(x, float), 9))
-
-
-def _box_common_volume(a: mf.Manifold, b: mf.Manifold) -> float:
-    """The volume (mm^3) the two solids' bounding boxes have in common: a bound on their
-    common volume."""
-    ba, bb = a.bounding_box(), b.bounding_box()
-    sides = [min(ba[3 + k], bb[3 + k]) - max(ba[k], bb[k]) for k in range(3)]
-    return float(np.prod(sides)) if min(sides) > 0 else 0.0
 
 
 def _boxes_near(va, vb, margin) -> bool:
