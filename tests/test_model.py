@@ -321,6 +321,28 @@ def test_grasp_candidates_are_worked_out_once_per_side_and_tool_limits():
     assert candidates(part, (0.0, 0.0, 1.0), narrow) == [] != candidates(part, (0.0, 0.0, 1.0), tools)
 
 
+@pytest.mark.parametrize("model", ["pattern_wheel", "automate_00437"])
+def test_the_vacuum_cups_flat_top_is_every_face_up_at_the_top(model):
+    """The cup's area is the area of the faces that look up (within 2.6 degrees) and lie
+    at the part's top, from the part's kept face normals as from its triangles."""
+    from archimedes.expert import load_params
+    from archimedes.model.grasping import _candidates
+
+    tools = dict(load_params()["tools"])
+    tools["vacuum"] = dict(tools["vacuum"], min_flat_area_mm2=1e-9)
+    for part in load_assembly(model).parts.values():
+        for up in ((0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)):
+            u = np.array(up)
+            tris = part.design_vertices[part.faces]
+            n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+            area = 0.5 * np.linalg.norm(n, axis=1)
+            up_faces = (n @ u) / np.maximum(2 * area, 1e-30) > 0.999
+            top = np.all(np.abs(tris @ u - (part.design_vertices @ u).max()) < 1e-6, axis=1)
+            want = float(area[up_faces & top].sum())
+            got = dict((tool, a) for tool, a, _ in _candidates(part, up, tools)).get("vacuum", 0.0)
+            assert got == pytest.approx(want, rel=1e-12, abs=1e-12), (part.name, up)
+
+
 def test_a_shape_spelt_as_one_built_before_is_not_built_again(monkeypatch):
     """The loader builds each distinct shape once (issue 21: a 1000-part stack has seven),
     and every part gets the mesh a build of its own would give, in arrays of its own."""
@@ -365,3 +387,36 @@ def test_a_parts_pose_of_another_is_kept_by_that_others_pose():
     moved.world_from_part[:3, 3] += (1.0, 0.0, 0.0)
     assert a.pose_of(moved) != a.pose_of(b)
     assert a.pose_of(b) == (np.round(a.part_from_world @ b.world_from_part, 9) + 0.0).tobytes()
+
+
+@pytest.mark.parametrize("case", ["scene", "inside_out", "two_shells", "posed"])
+def test_a_part_read_from_a_file_has_the_solid_of_its_own_triangles(tmp_path, case):
+    """The loader's repair builds each file's solid; a part posed where its file put it
+    takes that solid rather than build it again. It must be the solid of the part's own
+    triangles: after the triangles of an inside-out file are turned, after overlapping
+    shells are united, and for a part posed elsewhere (which builds its own)."""
+    from archimedes.model.csg import arrays_to_manifold, manifold_to_arrays
+
+    box = trimesh.creation.box((10, 10, 10))
+    if case == "scene":
+        asm = load_assembly("automate_00437")
+    else:
+        if case == "inside_out":
+            trimesh.Trimesh(box.vertices, np.asarray(box.faces)[:, ::-1], process=False).export(tmp_path / "m.stl")
+        elif case == "two_shells":
+            other = box.copy()
+            other.apply_translation((5, 5, 5))
+            trimesh.util.concatenate([box, other]).export(tmp_path / "m.stl")
+        else:
+            box.export(tmp_path / "m.stl")
+        pose = ", pose: {translate: [1, 2, 3], rotate: [0, 0, 30]}" if case == "posed" else ""
+        (tmp_path / "a.yaml").write_text(f"units: mm\nparts:\n  - {{name: a, mesh: m.stl{pose}}}\n")
+        asm = load_assembly(tmp_path / "a.yaml")
+    for part in asm.parts.values():
+        own = arrays_to_manifold(part.design_vertices, part.faces)
+        assert part.solid.volume() > 0
+        for got, want in zip(manifold_to_arrays(part.solid), manifold_to_arrays(own)):
+            np.testing.assert_array_equal(got, want)
+    if case == "posed":
+        with pytest.raises(ValueError, match="posed"):
+            asm.parts["a"].take_solid(own)

@@ -93,6 +93,22 @@ class Part:
 
         return arrays_to_manifold(self.design_vertices, self.faces)
 
+    def take_solid(self, solid) -> None:
+        """Let ``solid`` be :attr:`solid`: the manifold3d solid of this part's own
+        vertices and triangles, built elsewhere (the loader's repair), for a part posed
+        where its file put it (its design-frame vertices are then its own)."""
+        if not np.array_equal(self.world_from_part, np.eye(4)):
+            raise ValueError(f"part '{self.name}' is posed: its solid is not that of its own vertices")
+        self.__dict__["solid"] = solid
+
+    @cached_property
+    def face_areas(self) -> tuple[np.ndarray, np.ndarray]:
+        """Each triangle's normal scaled by twice its area, and its area, in the design
+        frame: ``(m, 3)`` and ``(m,)`` (the grasps ask for every side up)."""
+        tris = self.design_vertices[self.faces]
+        n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
+        return n, 0.5 * np.linalg.norm(n, axis=1)
+
     @cached_property
     def bounds(self) -> np.ndarray:
         """Axis-aligned bounds in the design frame, ``(2, 3)``: min and max corners

@@ -68,12 +68,10 @@ def _candidates(part, up, tools: dict) -> list[tuple[str, float, float]]:
     width = float(min(np.ptp(across[:, 0]), np.ptp(across[:, 1])))
     if g["min_width_mm"] <= width <= g["max_width_mm"]:
         out.append(("gripper", width, depth))
-    tris = v[part.faces]
-    n = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    area = 0.5 * np.linalg.norm(n, axis=1)
-    facing = (n @ u) / np.maximum(2 * area, 1e-30) > 0.999
-    at_top = np.all(np.abs(tris @ u - top) < 1e-6, axis=1)
-    flat = float(area[facing & at_top].sum())
+    n, area = part.face_areas
+    facing = np.flatnonzero((n @ u) / np.maximum(2 * area, 1e-30) > 0.999)
+    at_top = np.all(np.abs(v[part.faces[facing]] @ u - top) < 1e-6, axis=1)
+    flat = float(area[facing[at_top]].sum())
     if flat >= tools["vacuum"]["min_flat_area_mm2"]:
         out.append(("vacuum", flat, 0.0))
     return out

@@ -248,8 +248,12 @@ def _units_of(scale: float) -> str:
 
 
 def _part_from_mesh(name, mesh, world_from_part, source) -> Part:
-    return Part(name, np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64),
+    part = Part(name, np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64),
                 world_from_part, "", "", source)
+    solid = getattr(mesh, "manifold", None)         # the repair's (a file's solid)
+    if solid is not None and np.array_equal(world_from_part, np.eye(4)):
+        part.take_solid(solid)
+    return part
 
 
 def _pose(spec, w: Where, scale: float) -> np.ndarray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from contextvars import ContextVar
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -114,22 +115,31 @@ def _load_any(path: Path, root: Path | None = None):
     return scene
 
 
-def clean_solid(mesh, where: str, warnings: list[str]):
+class Solid(NamedTuple):
+    """A closed, outward-facing solid read from a file: its vertices and triangles, and
+    the manifold3d solid of those very arrays when the repair built it (``None`` when
+    the triangles were turned after it), so that the part need not build it again."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    manifold: object | None
+
+
+def clean_solid(mesh, where: str, warnings: list[str]) -> Solid:
     """``mesh`` as a closed, outward-facing solid (see :mod:`archimedes.model.repair` for
     what is merged, split and filled, and when a mesh is refused)."""
     from ..constants import model_tolerances
     from .repair import solidify
 
-    trimesh = _trimesh()
     limits = model_tolerances()
-    v, f = solidify(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), where, warnings,
-                    limits.merge_fraction, limits.max_fill_fraction)
-    mesh = trimesh.Trimesh(vertices=v, faces=f, process=False)
-    if mesh.volume < 0:
-        mesh.invert()
-    if abs(mesh.volume) < 1e-12:
+    v, f, solid = solidify(np.asarray(mesh.vertices, float), np.asarray(mesh.faces), where, warnings,
+                           limits.merge_fraction, limits.max_fill_fraction)
+    volume = solid.volume()          # signed: negative for a solid turned inside out
+    if abs(volume) < 1e-12:
         raise InputError("mesh encloses no volume", where)
-    return mesh
+    if volume < 0:
+        f, solid = np.ascontiguousarray(f[:, ::-1]), None
+    return Solid(v, f, solid)
 
 
 def _scale(units: str, where: str) -> float:
@@ -150,7 +160,8 @@ def _scene_units(scene, suffix: str) -> str:
     return DEFAULT_UNITS.get(suffix, "mm")
 
 
-def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[str], root: Path | None = None):
+def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[str],
+              root: Path | None = None) -> Solid:
     """One solid from a mesh file, in mm in the file's frame. A scene is merged to one body.
 
     ``units`` overrides the file; otherwise a format that carries units (glTF, 3MF,
@@ -169,7 +180,7 @@ def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[
     return clean_solid(mesh, str(path), warnings)
 
 
-def load_scene(path: Path, units: str | None, warnings: list[str], root: Path | None = None) -> list[tuple[str, object]]:
+def load_scene(path: Path, units: str | None, warnings: list[str], root: Path | None = None) -> list[tuple[str, Solid]]:
     """Every body of a multi-body scene file as ``(name, mesh)`` in mm, in the scene frame.
 
     Bodies are named after their scene nodes (glTF/3MF) or products (STEP); repeated

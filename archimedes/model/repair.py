@@ -144,10 +144,12 @@ def _fill_holes(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, s
 
 
 def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: float,
-             max_fill_fraction: float) -> tuple[np.ndarray, np.ndarray]:
-    """The mesh made a solid by the steps in the module docstring, or an ``InputError``
-    that names ``where``, the open edges and where they are. Holes are filled only while
-    the filling adds at most ``max_fill_fraction`` of the surface."""
+             max_fill_fraction: float) -> tuple[np.ndarray, np.ndarray, object]:
+    """The mesh made a solid by the steps in the module docstring, as its vertices, its
+    triangles and the manifold3d solid of those very arrays (which tells a solid turned
+    inside out by its negative volume); or an ``InputError`` that names ``where``, the
+    open edges and where they are. Holes are filled only while the filling adds at most
+    ``max_fill_fraction`` of the surface."""
     from .csg import arrays_to_manifold
 
     v = np.asarray(vertices, float)
@@ -193,28 +195,32 @@ def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: f
     except ValueError as exc:
         raise InputError(f"mesh is not a valid solid after merging vertices within "
                          f"{tolerance:.2g} mm: {exc}", where) from None
-    v, f = _union_of_shells(solid, v, f, done)
+    united = _union_of_shells(solid, v, f, done)
+    if united is not None:
+        v, f = united
+        solid = arrays_to_manifold(v, f)
     if done:
         warnings.append(f"{where}: mesh repaired: {'; '.join(done)}")
-    return v, f
+    return v, f, solid
 
 
 def _union_of_shells(solid, v, f, done: list[str]):
     """A file of several closed shells that overlap (two cubes exported as one body)
     stands for their union, not their sum: the shells are united with manifold3d, and
-    said so. Shells apart, or one inside another's cavity, are left as they are."""
+    said so (their vertices and triangles; ``None`` for shells apart, or one inside
+    another's cavity, which are left as they are)."""
     import manifold3d as mf
 
     from .csg import manifold_to_arrays
 
     pieces = solid.decompose()
     if len(pieces) < 2:
-        return v, f
+        return None
     total = sum(p.volume() for p in pieces)
     union = mf.Manifold.batch_boolean(pieces, mf.OpType.Add)
     overlap = total - union.volume()
     if overlap <= 1e-9 * max(total, 1.0):
-        return v, f
+        return None
     done.append(f"{len(pieces)} shells that overlap by {overlap:.4g} mm^3 united into one solid")
     return manifold_to_arrays(union)
 
