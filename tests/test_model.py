@@ -420,3 +420,26 @@ def test_a_part_read_from_a_file_has_the_solid_of_its_own_triangles(tmp_path, ca
     if case == "posed":
         with pytest.raises(ValueError, match="posed"):
             asm.parts["a"].take_solid(own)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_winding_check_is_trimeshs(seed):
+    """The repair's own check of consistent winding answers as trimesh's does, on meshes
+    with turned, missing and repeated faces (an edge three or four faces share)."""
+    from archimedes.model.repair import winds_consistently
+
+    rng = np.random.default_rng(seed)
+    mesh = trimesh.creation.icosphere(2)
+    faces = np.asarray(mesh.faces).copy()
+    if seed % 4 == 1:
+        turned = rng.choice(len(faces), 1 + seed // 4, replace=False)
+        faces[turned] = faces[turned][:, ::-1]
+    elif seed % 4 == 2:
+        faces = faces[rng.permutation(len(faces))[1 + seed:]]
+    elif seed % 4 == 3:
+        extra = faces[rng.choice(len(faces), 1 + seed // 4)]
+        faces = np.concatenate([faces, extra if seed % 8 == 3 else extra[:, ::-1]])
+    faces = faces[rng.permutation(len(faces))]
+    want = trimesh.Trimesh(mesh.vertices, faces, process=False).is_winding_consistent
+    assert want == (seed % 4 != 1)      # a turned face's edges run twice one way
+    assert winds_consistently(faces) == want

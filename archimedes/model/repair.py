@@ -169,11 +169,13 @@ def solidify(vertices, faces, where: str, warnings: list[str], merge_fraction: f
         raise InputError("mesh has no triangles of non-zero size", where)
     done = []
     f = _consistent_winding(v, f, done)
-    if len(open_edges(f)):
+    opening = open_edges(f)
+    if len(opening):
         f, added = split_t_junctions(v, f, tolerance * 10)
         if added:
             done.append(f"split {added} T-junction{'s' if added != 1 else ''}")
-    if len(open_edges(f)):
+            opening = open_edges(f)
+    if len(opening):
         before = describe_openings(v, f)
         n_before, area = len(f), _area(v, f)
         v2, f2, tool = _fill_holes(v, f)
@@ -225,14 +227,31 @@ def _union_of_shells(solid, v, f, done: list[str]):
     return manifold_to_arrays(union)
 
 
+def winds_consistently(faces: np.ndarray) -> bool:
+    """Whether every edge that two faces share (exactly two) runs one way in one and the
+    other way in the other: trimesh's ``is_winding_consistent`` of a mesh with faces,
+    without building the mesh and its caches."""
+    f = np.asarray(faces, np.int64)
+    e = f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    n = int(f.max()) + 1
+    lo, hi = e.min(axis=1), e.max(axis=1)
+    order = np.argsort(lo * n + hi, kind="stable")
+    shared = (lo * n + hi)[order]
+    starts = np.flatnonzero(np.r_[True, shared[1:] != shared[:-1]])
+    counts = np.diff(np.r_[starts, len(shared)])
+    pairs = starts[counts == 2]
+    first, second = e[order[pairs]], e[order[pairs + 1]]
+    return bool(np.all(first[:, 1] == second[:, 0]))
+
+
 def _consistent_winding(v, f, done: list[str]) -> np.ndarray:
     """Faces turned so that neighbours agree (trimesh), before open edges are counted:
     an edge run twice the same way is a flipped face, not an opening."""
+    if winds_consistently(f):
+        return f
     import trimesh
 
     mesh = trimesh.Trimesh(v, f, process=False)
-    if mesh.is_winding_consistent:
-        return f
     before = np.asarray(mesh.faces).copy()
     trimesh.repair.fix_winding(mesh)
     flipped = int(np.sum(np.any(np.asarray(mesh.faces) != before, axis=1)))
