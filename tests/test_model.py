@@ -443,3 +443,4 @@ def test_the_winding_check_is_trimeshs(seed):
     want = trimesh.Trimesh(mesh.vertices, faces, process=False).is_winding_consistent
     assert want == (seed % 4 != 1)      # a turned face's edges run twice one way
     assert winds_consistently(faces) == want
+    assert winds_consistently(faces[:0]) is trimesh.Trimesh(mesh.vertices, faces[:0], process=False).is_winding_consistent

@@ -181,7 +181,7 @@ def load_mesh(path: Path, units: str | None, default_units: str, warnings: list[
 
 
 def load_scene(path: Path, units: str | None, warnings: list[str], root: Path | None = None) -> list[tuple[str, Solid]]:
-    """Every body of a multi-body scene file as ``(name, mesh)`` in mm, in the scene frame.
+    """Every body of a multi-body scene file as ``(name, solid)`` in mm, in the scene frame.
 
     Bodies are named after their scene nodes (glTF/3MF) or products (STEP); repeated
     names get ``_2``, ``_3`` suffixes.

@@ -230,8 +230,10 @@ def _union_of_shells(solid, v, f, done: list[str]):
 def winds_consistently(faces: np.ndarray) -> bool:
     """Whether every edge that two faces share (exactly two) runs one way in one and the
     other way in the other: trimesh's ``is_winding_consistent`` of a mesh with faces,
-    without building the mesh and its caches."""
-    f = np.asarray(faces, np.int64)
+    without building the mesh and its caches (true of no faces: none share an edge)."""
+    f = np.asarray(faces, np.int64).reshape(-1, 3)
+    if len(f) == 0:
+        return True
     e = f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
     n = int(f.max()) + 1
     lo, hi = e.min(axis=1), e.max(axis=1)
