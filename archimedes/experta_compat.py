@@ -22,9 +22,14 @@ checks the type of every fact it holds, and asks the logging module whether the 
 is being debugged. :func:`_lean_tokens` makes a new token only where a feature test
 binds variables, as the tuple it is, and skips the debug line (experta's
 ``watchers.MATCHER`` then logs no activations); a pattern's chain of field tests, one
-node a field, runs in one activation (:func:`_chain`). A field test splits its field's
-path once, and logs no line for each test (:func:`_feature_check`; experta's
-``watchers.MATCH`` then logs nothing either). A fact's plain values are stored, and
+node a field, runs in one activation (:func:`_chain`), the usual tests (the fact's type,
+a field equal to a constant, a field bound to a variable) inline rather than through a
+call each. A field test splits its field's path once, and logs no line for each test
+(:func:`_feature_check`; experta's ``watchers.MATCH`` then logs nothing either). The
+joins, the negations and the rules' conflict sets keep each token by its facts and its
+own context dict (:class:`_Side`), where experta freezes the context into a set of its
+items (hashing every value bound, a state's tuple of the parts placed among them) on
+every node the token reaches. A fact's plain values are stored, and
 checked against its fields' types, without a dispatch and a schema object a value
 (:func:`_lean_facts`). An activation's hash, which takes in every value its rule bound,
 is worked out once (:func:`_hashed_activations`). The matcher gathers the agenda's
@@ -69,7 +74,8 @@ from experta.activation import Activation  # noqa: E402
 from experta.matchers.rete import ReteMatcher  # noqa: E402
 from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
 from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
-from experta.matchers.rete.nodes import BusNode, FeatureTesterNode, NotNode, OrdinaryMatchNode  # noqa: E402
+from experta.matchers.rete.nodes import (BusNode, ConflictSetNode, FeatureTesterNode, NotNode,  # noqa: E402
+                                         OrdinaryMatchNode)
 from experta.matchers.rete.token import Token  # noqa: E402
 from experta.utils import freeze  # noqa: E402
 
@@ -80,7 +86,7 @@ _ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
-                                (FeatureTesterNode, ("_activate",)), (FeatureCheck, ("__call__",)),
+                                (FeatureTesterNode, ("_activate",)), (ConflictSetNode, ("_activate",)), (FeatureCheck, ("__call__",)),
                                 (Fact, ("__setitem__",)), (Field, ("validate",)), (Activation, ("__hash__",)),
                                 (ReteMatcher, ("changes",)))}
 
@@ -98,13 +104,14 @@ def _route_by_type() -> None:
                            if not isinstance(c.node.matcher, TypeCheck) or c.node.matcher.fact_type is kind]
         return cache[kind]
 
+    # (the fact list takes only facts: the token of one is made without experta's checks)
     def add(self, fact):
-        token = Token.valid(fact)
+        token = _token(_VALID, {fact}, {})
         for child in children_for(self, fact):
             child.callback(token)
 
     def remove(self, fact):
-        token = Token.invalid(fact)
+        token = _token(_INVALID, {fact}, {})
         for child in children_for(self, fact):
             child.callback(token)
 
@@ -112,9 +119,16 @@ def _route_by_type() -> None:
 
 
 class _Side:
-    """One input of a two-input node: its token infos (a list, or for a negation's left
-    input a dict of info to match count), bucketed by the values of the variables both
-    inputs bind (``keys``); one bucket while those are not known."""
+    """One input of a two-input node: its tokens, each as ``(facts, context)`` (a
+    frozenset and the token's own dict), bucketed by the values of the variables both
+    inputs bind (``keys``); one bucket while those are not known. A bucket is a list of
+    them, or for a negation's left input a dict of facts to ``[context, match count]``.
+
+    experta keeps each token as a ``TokenInfo``, its context frozen into a set of its
+    items (every bound value hashed, a state's tuple of the parts placed among them),
+    and finds it again by both. At one node a token's context is the bindings its facts
+    make along the one path of tests and joins to the node, so its facts alone tell it
+    apart; the contexts are compared as dicts, never hashed."""
 
     def __init__(self, kind: type):
         self.kind = kind
@@ -139,15 +153,15 @@ class _Side:
         return self.buckets.setdefault(key, self.kind())
 
     def rebucket(self, keys: tuple) -> None:
-        old = [(i, b[i] if isinstance(b, dict) else None) for b in self.buckets.values() for i in b]
+        counted = self.kind is dict
+        old = [e for b in self.buckets.values() for e in (b.items() if counted else b)]
         self.set_keys(keys)
         self.buckets = {(): self.kind()}
-        for info, count in old:
-            b = self.bucket(self.key_of(dict(info.context)))
-            if isinstance(b, dict):
-                b[info] = count
+        for e in old:
+            if counted:
+                self.bucket(self.key_of(e[1][0]))[e[0]] = e[1]
             else:
-                b.append(info)
+                self.bucket(self.key_of(e[1])).append(e)
 
 
 def _no_key(context: dict) -> tuple:
@@ -199,14 +213,13 @@ def _hashed_joins() -> None:
     """Joins look up the matching side's bucket instead of scanning all of it."""
     def activation(self, token, mine: _Side, other: _Side, is_left: bool):
         key = _key(self, mine, token.context)
-        info = token.to_info()
-        if token.is_valid():
-            mine.bucket(key).append(info)
+        entry = (frozenset(token.data), token.context)
+        if token.tag is _VALID:
+            mine.bucket(key).append(entry)
         else:
             with suppress(ValueError):
-                mine.bucket(key).remove(info)
+                mine.bucket(key).remove(entry)
         for other_data, other_context in list(other.buckets.get(key, ())):
-            other_context = dict(other_context)
             left, right = (token.context, other_context) if is_left else (other_context, token.context)
             if not self.matcher(left, right):
                 continue
@@ -229,39 +242,43 @@ def _hashed_negations() -> None:
     in the bucket of the variables both sides bind."""
     def activate_left(self, token):
         key = _key(self, self.left_memory, token.context)
-        info = token.to_info()
+        facts = frozenset(token.data)
         rights = list(self.right_memory.buckets.get(key, ()))
         mine = self.left_memory.bucket(key)
-        if token.is_valid():
-            count = sum(1 for _, rc in rights if self.matcher(token.context, dict(rc)))
-            mine[info] = count
+        if token.tag is _VALID:
+            count = sum(1 for _, rc in rights if self.matcher(token.context, rc))
+            mine[facts] = [token.context, count]
         else:
-            count = int(any(self.matcher(token.context, dict(rc)) for _, rc in rights))
-            del mine[info]
+            count = int(any(self.matcher(token.context, rc) for _, rc in rights))
+            del mine[facts]
         if count == 0:
             for child in self.children:
                 child.callback(token)
 
     def activate_right(self, token):
         key = _key(self, self.right_memory, token.context)
-        info = token.to_info()
-        if token.is_valid():
-            self.right_memory.bucket(key).append(info)
+        entry = (frozenset(token.data), token.context)
+        if token.tag is _VALID:
+            self.right_memory.bucket(key).append(entry)
             inc = 1
         else:
-            self.right_memory.bucket(key).remove(info)
+            self.right_memory.bucket(key).remove(entry)
             inc = -1
         lefts = self.left_memory.bucket(key)
-        for left in list(lefts):
-            if self.matcher(dict(left.context), token.context):
-                lefts[left] += inc
-                if (lefts[left] == 0 and inc == -1) or (lefts[left] == 1 and inc == 1):
-                    newtoken = left.to_valid_token() if inc == -1 else left.to_invalid_token()
+        for facts, left in list(lefts.items()):
+            if self.matcher(left[0], token.context):
+                left[1] += inc
+                if (left[1] == 0 and inc == -1) or (left[1] == 1 and inc == 1):
+                    # a copy of the context, as experta's TokenInfo gives each token it makes
+                    newtoken = _token(_VALID if inc == -1 else _INVALID, set(facts), dict(left[0]))
                     for child in self.children:
                         child.callback(newtoken)
 
     _PATCHES[NotNode] = {"_reset": _reset_sides(dict, list), "_activate_left": activate_left,
                          "_activate_right": activate_right}
+
+
+_VALID, _INVALID = Token.TagType.VALID, Token.TagType.INVALID
 
 
 def _token(tag, data: set, context: dict) -> Token:
@@ -282,47 +299,124 @@ def _lean_tokens() -> None:
         fact = next(iter(token.data))
         tests, children = _chain(self)
         context = bound = token.context
-        for test in tests:
-            match = test(fact)
-            if match is True:
+        for mode, path, arg, test in tests:
+            if mode is _CALL:
+                match = test(fact)
+                if match is True:
+                    continue
+                if not match:
+                    return False
+                if isinstance(match, collections.abc.Mapping):
+                    for key, value in match.items():
+                        if isinstance(key, tuple):  # negated condition
+                            if key[1] in bound and bound[key[1]] == value:
+                                return False
+                        else:
+                            if bound.get(key, value) != value:
+                                return False
+                            if (False, key) in bound and bound[(False, key)] == value:
+                                return False
+                    bound = {**bound, **match}
                 continue
-            if not match:
+            # a type test or a field test, as TypeCheck, FeatureCheck and its check
+            # function would make it
+            if mode is _TYPE:
+                if not (type(fact) == arg):
+                    return False
+                continue
+            record = fact
+            try:
+                for p in path:
+                    record = record[p]
+            except (IndexError, KeyError, TypeError):
                 return False
-            if isinstance(match, collections.abc.Mapping):
-                for key, value in match.items():
-                    if isinstance(key, tuple):  # negated condition
-                        if key[1] in bound and bound[key[1]] == value:
-                            return False
-                    else:
-                        if bound.get(key, value) != value:
-                            return False
-                        if (False, key) in bound and bound[(False, key)] == value:
-                            return False
-                bound = {**bound, **match}
+            if mode is _EQUAL:
+                if not (arg == record):
+                    return False
+            elif mode is _BIND:
+                if bound.get(arg, record) != record:
+                    return False
+                if (False, arg) in bound and bound[(False, arg)] == record:
+                    return False
+                if bound is context:
+                    bound = dict(context)
+                bound[arg] = record
         if bound is not context:
             token = _token(token.tag, token.data, bound)
         for child in children:
             child.callback(token)
 
+    def conflict_set_activate(self, token):
+        # the rule's conflict set: a token is told apart by its facts, as at a join
+        facts = frozenset(token.data)
+        activation = Activation(self.rule, facts, {k: v for k, v in token.context.items() if isinstance(k, str)})
+        if token.tag is _VALID:
+            if facts not in self.memory:
+                self.memory.add(facts)
+                if activation in self.removed:
+                    self.removed.remove(activation)
+                else:
+                    self.added.add(activation)
+        else:
+            try:
+                self.memory.remove(facts)
+            except ValueError:          # (experta's; a set raises KeyError)
+                pass
+            else:
+                if activation in self.added:
+                    self.added.remove(activation)
+                else:
+                    self.removed.add(activation)
+
     _PATCHES[OneInputNode] = {"activate": lambda self, token: self._activate(token)}
     _PATCHES[TwoInputNode] = {"activate_left": lambda self, token: self._activate_left(token),
                               "activate_right": lambda self, token: self._activate_right(token)}
     _PATCHES[FeatureTesterNode] = {"_activate": feature_activate}
+    _PATCHES[ConflictSetNode] = {"_activate": conflict_set_activate}
 
 
 def _chain(node) -> tuple[tuple, list]:
     """The tests of ``node`` and of the feature tests below it that are each the only
     child of the one above (a pattern's fields, one node a field), and the children of
     the last: one activation runs them all, in order, as the nodes would one after
-    another. The network is not changed once built, so this is worked out once."""
+    another. The network is not changed once built, so this is worked out once.
+
+    Each test is ``(mode, path, arg, test)``: the fact's type (``_TYPE``, ``arg`` the
+    type), a field equal to a constant (``_EQUAL``,
+    ``arg`` the constant), a field bound to a variable (``_BIND``, ``arg`` its name), a
+    field that is only there (``_PRESENT``), each on the field's ``path``, as experta's
+    ``L`` and ``W`` checks do it; any other test is called (``_CALL``)."""
     chain = node.__dict__.get("_chain")
     if chain is None:
-        tests, last = [node.matcher], node
+        tests, last = [_compiled(node.matcher)], node
         while len(last.children) == 1 and type(last.children[0].node) is FeatureTesterNode:
             last = last.children[0].node
-            tests.append(last.matcher)
+            tests.append(_compiled(last.matcher))
         chain = node.__dict__["_chain"] = (tuple(tests), last.children)
     return chain
+
+
+_CALL, _TYPE, _EQUAL, _BIND, _PRESENT = "call", "type", "equal", "bind", "present"
+
+
+def _compiled(test) -> tuple:
+    """A test as ``_chain`` runs it (see there)."""
+    if type(test) is TypeCheck:
+        return _TYPE, (), test.fact_type, test
+    if type(test) is not FeatureCheck:
+        return _CALL, (), None, test
+    what, how = test.what, test.expected
+    if isinstance(what, str):
+        path = () if what.startswith("__") or what.endswith("__") else tuple(
+            int(p) if p.isnumeric() else p for p in what.split("__"))
+    else:
+        path = (what,)
+    kind, bind = test.check.__name__, getattr(how, "__bind__", None)
+    if kind == "equal_literal" and type(how) is L and bind is None:
+        return _EQUAL, path, how.value, test
+    if kind == "wildcard_match" and type(how) is W:
+        return (_PRESENT, path, None, test) if bind is None else (_BIND, path, bind, test)
+    return _CALL, (), None, test
 
 
 def _feature_check() -> None:

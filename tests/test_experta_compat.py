@@ -60,7 +60,8 @@ class Flag(Fact):
 
 class Joins(KnowledgeEngine):
     """Joins on one and two shared variables, a fact capture, a negation, a negated
-    binding and a TEST: the shapes the bundled rules use."""
+    binding and a TEST: the shapes the bundled rules use; tests of a constant, a binding
+    and a field that is only there, on facts that have the field and facts that lack it."""
 
     @Rule(Item(k=MATCH.k, v=MATCH.v), Link(a=MATCH.k, b=MATCH.b), Item(k=MATCH.b, v=MATCH.v))
     def same_value_across(self, k, b, v):
@@ -82,6 +83,11 @@ class Joins(KnowledgeEngine):
     def flag_names_an_item(self, k):
         pass
 
+    @Rule(Link(a=~MATCH.z, b=MATCH.z))
+    def negated_then_bound(self, z):
+        """One pattern's negated binding and the binding itself (the negation read
+        first: a field bound to a value its own pattern rules out)."""
+
     @Rule(Item(k=2, v=MATCH.v, w=MATCH.v), Link(a=MATCH.v, b=~MATCH.v))
     def constant_then_bindings(self, v):
         """A chain of one pattern's field tests: a constant, a binding, the same binding
@@ -100,7 +106,9 @@ def _activations(ops, fast: bool) -> list:
                 if ids:
                     engine.retract(ids[x % len(ids)])
             else:
-                fact = {"item": lambda: Item(k=x, v=y, w=(x * y) % 5), "link": lambda: Link(a=x, b=y),
+                # (an item without its v now and then: a field a pattern tests is missing)
+                fact = {"item": lambda: Item(k=x, v=y, w=(x * y) % 5) if (x + 2 * y) % 3 else Item(k=x, w=x),
+                        "link": lambda: Link(a=x, b=y),
                         "flag": lambda: Flag(k=x, w=y)}[kind]()
                 engine.declare(fact)
             added, removed = engine.get_activations()
