@@ -71,23 +71,26 @@ from experta import (  # noqa: E402,F401
 )
 
 from experta.activation import Activation  # noqa: E402
+from experta.factlist import FactList  # noqa: E402
 from experta.matchers.rete import ReteMatcher  # noqa: E402
 from experta.matchers.rete.abstract import OneInputNode, TwoInputNode  # noqa: E402
 from experta.matchers.rete.check import FeatureCheck, TypeCheck  # noqa: E402
 from experta.matchers.rete.nodes import (BusNode, ConflictSetNode, FeatureTesterNode, NotNode,  # noqa: E402
                                          OrdinaryMatchNode)
 from experta.matchers.rete.token import Token  # noqa: E402
-from experta.utils import freeze  # noqa: E402
+from experta.utils import freeze, unfreeze  # noqa: E402
 
 
 _PATCHES: dict[type, dict] = {}
-_ORIGINAL = {cls: {n: getattr(cls, n) for n in names}
+# (as the class holds them: a static method as the staticmethod it is)
+_ORIGINAL = {cls: {n: cls.__dict__[n] if n in cls.__dict__ else getattr(cls, n) for n in names}
              for cls, names in ((BusNode, ("add", "remove")),
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
                                 (FeatureTesterNode, ("_activate",)), (ConflictSetNode, ("_activate",)), (FeatureCheck, ("__call__",)),
-                                (Fact, ("__setitem__",)), (Field, ("validate",)), (Activation, ("__hash__",)),
+                                (Fact, ("__setitem__", "as_dict")), (FactList, ("_get_fact_id",)),
+                                (Field, ("validate",)), (Activation, ("__hash__",)),
                                 (ReteMatcher, ("changes",)))}
 
 
@@ -452,9 +455,21 @@ def _lean_facts() -> None:
     """A fact's plain values (strings, numbers, None, tuples) stored as they are, and a
     field whose schema is a type checked with ``isinstance``: what experta's ``freeze``
     (a single dispatch on every value) and the ``schema`` library's validation of each
-    field do with them, without their per-call work. Any other value or schema goes to
-    experta's own code."""
+    field do with them, without their per-call work; and a fact's plain values given
+    back as they are (``as_dict``: experta's ``unfreeze``, a single dispatch, returns
+    them unchanged) and its identity in the fact list (the set of its class and its
+    fields but experta's own ``__name__`` keys) worked out without a call a key. Any
+    other value or schema goes to experta's own code."""
     plain = frozenset((str, int, float, bool, type(None), tuple))
+
+    def special(key) -> bool:        # Fact.is_special
+        return isinstance(key, str) and key.startswith("__") and key.endswith("__")
+
+    def as_dict(self):
+        return {k: v if type(v) in plain else unfreeze(v) for k, v in self.items() if not special(k)}
+
+    def fact_id(fact):
+        return frozenset([fact.__class__] + [(k, v) for k, v in fact.items() if not special(k)])
 
     def setitem(self, key, value):
         if self.get("__factid__") is not None:
@@ -471,7 +486,8 @@ def _lean_facts() -> None:
             return
         original(self, data)
 
-    _PATCHES[Fact] = {"__setitem__": setitem}
+    _PATCHES[Fact] = {"__setitem__": setitem, "as_dict": as_dict}
+    _PATCHES[FactList] = {"_get_fact_id": staticmethod(fact_id)}
     _PATCHES[Field] = {"validate": validate}
 
 

@@ -146,6 +146,8 @@ _VALUES = st.one_of(st.integers(), st.floats(allow_nan=False), st.booleans(), st
 
 
 def _made(values: dict, fast: bool):
+    from experta.factlist import FactList
+
     from archimedes.knowledge_base.facts import Column, Fit, Supported
 
     use_fast_matcher(fast)
@@ -158,14 +160,17 @@ def _made(values: dict, fast: bool):
                 verdict = "valid"
             except ValueError as exc:
                 verdict = str(exc)
-            out.append((cls.__name__, sorted((k, type(v).__name__, repr(v)) for k, v in fact.items()), verdict))
+            given = fact.as_dict()
+            out.append((cls.__name__, sorted((k, type(v).__name__, repr(v)) for k, v in fact.items()), verdict,
+                        sorted((k, type(v).__name__, repr(v)) for k, v in given.items()),
+                        sorted(map(repr, FactList._get_fact_id(fact)))))
         return out
     finally:
         use_fast_matcher(True)
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.dictionaries(st.sampled_from(["step", "part", "on", "held", "others", "role", "height", "name",
+@given(st.dictionaries(st.sampled_from(["step", "__tag__", "part", "on", "held", "others", "role", "height", "name",
                                         "diameter", "top", "parts"]), _VALUES, max_size=6))
 def test_the_lean_facts_agree_with_experta(values):
     assert _made(values, fast=True) == _made(values, fast=False)
