@@ -13,6 +13,8 @@ import re
 import unicodedata
 import zlib
 
+_NOT_IDENT = re.compile(r"[^A-Za-z0-9_]")
+
 
 def shorten(ident: str, limit: int) -> str:
     """``ident`` cut to ``limit`` characters, kept apart by a checksum (stable across runs)."""
@@ -25,7 +27,7 @@ def spell(name: str) -> str:
     """``name`` as an identifier: accents dropped, every other character outside
     ``[A-Za-z0-9_]`` an underscore, and a leading ``n`` before a digit or underscore."""
     plain = unicodedata.normalize("NFKD", name).encode("ascii", "ignore").decode("ascii")
-    ident = re.sub(r"[^A-Za-z0-9_]", "_", plain)
+    ident = _NOT_IDENT.sub("_", plain)
     return ident if ident[:1].isalpha() else "n" + ident
 
 

@@ -38,6 +38,8 @@ _NUMBER = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 _STRING = re.compile(r'"[^"]*"')
 # what a line's shape replaces: strings, numbers standing alone, and names
 _TOKEN = re.compile(r'"[^"]*"|(?<![\w.])\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|\\?\$?[A-Za-z_]\w*')
+_HEAD = re.compile(r"[.\\]?[A-Za-z_][\w.]*")        # a statement's first word
+_NAME = re.compile(r"\$?[A-Za-z][\w.]*")
 
 
 @dataclass(frozen=True)
@@ -243,7 +245,7 @@ class Reference:
         return self._judged[shape]
 
     def _statement_of(self, text: str) -> str | None:
-        m = re.match(r"[.\\]?[A-Za-z_][\w.]*", text)
+        m = _HEAD.match(text)
         head = m.group(0).lower() if m else None
         candidates = self._by_head.get(head) if head in self._by_head else self._by_head.get(None, [])
         for name, form in candidates:
@@ -343,7 +345,7 @@ class Reference:
             if m:
                 pos, operand = m.end(), True
                 continue
-            m = re.match(r"\$?[A-Za-z][\w.]*", rest)      # a name begins with a letter
+            m = _NAME.match(rest)      # a name begins with a letter
             if m:
                 word = m.group(0)
                 after = pos + len(word)

@@ -84,7 +84,7 @@ def quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
 
 def _arguments(text: str) -> int:
     """The arguments of a call (``a, b \\Opt:=c``: the optional ones not counted)."""
-    return count_arguments(re.sub(r"\s*\\\w+(:=\S+)?", "", text))
+    return count_arguments(_OPTIONAL.sub("", text))
 
 
 # what a statement names that is not data: keywords, data types, the controller's own
@@ -95,6 +95,15 @@ KEYWORDS = {"if", "then", "else", "endif", "for", "from", "to", "do", "endfor", 
             "cameratarget", "fine", "tool0", "errno", "camvision", "goflipprogram", "diforce", "dipress"}
 CONTROLLER = re.compile(r"^(?:v\d+|z\d+|err_\w+|do\d+|di\d+)$")
 WORD = re.compile(r"(?<![\w.\\])[A-Za-z]\w*(?=\s*(\()?)")
+# the patterns the check matches on every line, compiled once
+_OPTIONAL = re.compile(r"\s*\\\w+(:=\S+)?")
+_STRING = re.compile(r'"[^"]*"')
+_FIRST = re.compile(r"^(\w+)(?=\s|;)")
+_ASSIGNED = re.compile(r"^\w+\s*(\{[^}]*\})?\s*:=")
+_MODULE = re.compile(rf"^MODULE {RNAME}$")
+_PROC = re.compile(rf"^PROC ({RNAME})\((.*)\)$")
+_DECLARED = re.compile(r"^(?:CONST|PERS|VAR) \w+ (\w+)")
+_FOR = re.compile(r"^FOR (\w+) FROM")
 
 
 def _data_named(line: str) -> set[str]:
@@ -102,13 +111,13 @@ def _data_named(line: str) -> set[str]:
     and instructions (a name before a parenthesis, or a statement's first word), record
     components (after a dot), optional arguments (after a backslash) and the
     controller's own words."""
-    bare = re.sub(r'"[^"]*"', '""', line)
-    first = re.match(r"^(\w+)(?=\s|;)", bare)
+    bare = _STRING.sub('""', line)
+    first = _FIRST.match(bare)
     out = set()
     for m in WORD.finditer(bare):
         n = m.group(0).lower()
         if m.group(1) or n in KEYWORDS or CONTROLLER.match(n) or (first and m.start() == 0 and
-                                                                  not re.match(r"^\w+\s*(\{[^}]*\})?\s*:=", bare)):
+                                                                  not _ASSIGNED.match(bare)):
             continue
         out.add(n)
     return out
@@ -127,7 +136,7 @@ def check(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
         line = raw.strip()
         if not line or line.startswith("!"):
             continue
-        if re.match(rf"^MODULE {RNAME}$", line):
+        if _MODULE.match(line):
             module = True
             continue
         if line == "ENDMODULE":
@@ -135,7 +144,7 @@ def check(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
                 errors.append(f"{no}: ENDMODULE inside a PROC")
             module = False
             continue
-        m = re.match(rf"^PROC ({RNAME})\((.*)\)$", line)
+        m = _PROC.match(line)
         if m:
             if not module or proc:
                 errors.append(f"{no}: PROC outside a module or inside another PROC")
@@ -157,11 +166,11 @@ def check(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
         if kind is None:
             errors.append(f"{no}: not in the RAPID subset: {line}")
             continue
-        d = re.match(r"^(?:CONST|PERS|VAR) \w+ (\w+)", line)
+        d = _DECLARED.match(line)
         if d:
             (routine if proc else module_data).add(d.group(1).lower())
         else:
-            f = re.match(r"^FOR (\w+) FROM", line)
+            f = _FOR.match(line)
             if f:
                 routine.add(f.group(1).lower())
             uses.append((no, _data_named(line), set(routine)))

@@ -65,12 +65,19 @@ WORDS = {"set", "trans", "shift", "by", "rz", "move", "moves", "appro", "appros"
          "end", "if", "then", "halt", "timer", "auto", "break", "atan2", "abs", "last", "dx", "dy", "dz",
          "$encode", "i0", "real", "double", "loc"}
 IDENT = re.compile(r"(?<![\w.])\$?[A-Za-z][\w.]*")
+# the patterns the check matches on every line, compiled once
+_STRING = re.compile(r'"[^"]*"')
+_AUTO_TYPE = re.compile(r"^(?:REAL|DOUBLE|LOC) ")
+_DIMENSIONS = re.compile(r"\[[\d,]*\]$")
+_NAME_END = re.compile(r"[\[ ]")
+_HEADER = re.compile(rf"^\.PROGRAM ({VNAME})\((.*)\)$")
+_BRACKETS = re.compile(r"\[[^\]]*\]")
 
 
 def _names(line: str) -> set[str]:
     """The variables a statement names: its identifiers, less strings, numbers, formats
     and the subset's own words."""
-    bare = re.sub(r'"[^"]*"', '""', line)
+    bare = _STRING.sub('""', line)
     return {n.lower() for n in IDENT.findall(bare) if n.lower() not in WORDS}
 
 
@@ -79,10 +86,10 @@ def _given(kind: str, m, line: str) -> set[str]:
     if kind in ("set", "shift"):
         return {m.group(1).lower()}
     if kind == "auto":
-        names = re.sub(r"^(?:REAL|DOUBLE|LOC) ", "", line[5:])
-        return {re.sub(r"\[[\d,]*\]$", "", n.strip()).lower() for n in split_top(names)}
+        names = _AUTO_TYPE.sub("", line[5:])
+        return {_DIMENSIONS.sub("", n.strip()).lower() for n in split_top(names)}
     if kind in ("assign", "string"):
-        return {re.split(r"[\[ ]", line, 1)[0].lower()}
+        return {_NAME_END.split(line, 1)[0].lower()}
     if kind == "for":
         return {line.split()[1].lower()}
     if kind == "vlocate":
@@ -119,12 +126,12 @@ def check(text: str) -> tuple[list[str], dict[str, tuple[float, ...]]]:
         if line.startswith(".PROGRAM "):
             if in_program:
                 errors.append(f"{no}: .PROGRAM inside a program")
-            m = re.match(rf"^\.PROGRAM ({VNAME})\((.*)\)$", line)
+            m = _HEADER.match(line)
             if not m:
                 errors.append(f"{no}: bad program header: {line}")
             else:
                 programs[m.group(1).lower()] = count_arguments(m.group(2))
-                params = {a.strip().lower() for a in re.sub(r"\[[^\]]*\]", "", m.group(2)).split(",") if a.strip()}
+                params = {a.strip().lower() for a in _BRACKETS.sub("", m.group(2)).split(",") if a.strip()}
                 body = bodies.setdefault(m.group(1).lower(), (params, []))
             in_program, depth, after_motion = True, 0, None
             continue
