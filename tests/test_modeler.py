@@ -265,6 +265,38 @@ def test_the_crossing_tests_broad_phase_drops_no_crossing(seed):
     assert g._strict_crossings(p, q, tris, 1e-6) == _dense_strict_crossings(p, q, tris, 1e-6)
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_rays_tested_only_where_they_meet_the_box_say_what_every_ray_says(seed):
+    """The rays of a visibility test are tried against a part's triangles only where they
+    meet its bounding box: the answer is each ray's full test, for rays from around the
+    part, along the axes (zero components: the slab test's divisions by zero), from on
+    the box's planes and from inside it."""
+    rng = np.random.default_rng(seed)
+    v, f = solid({"cylinder": {"diameter": 8.0, "height": 6.0}})
+    tris = g.triangles(v, f)
+    lo, hi = tris.min(axis=(0, 1)), tris.max(axis=(0, 1))
+    origins = rng.uniform(lo - 8.0, hi + 8.0, (120, 3))
+    on_plane = rng.random(120) < 0.25                    # some from on a face plane of the box
+    axis = rng.integers(0, 3, 120)
+    ax = axis[on_plane]
+    origins[on_plane, ax] = np.where(rng.random(len(ax)) < 0.5, lo[ax], hi[ax])
+    dirs = rng.normal(size=(120, 3))
+    flat = rng.random(120) < 0.5                         # along an axis or in a coordinate plane
+    dirs[flat, rng.integers(0, 3, flat.sum())] = 0.0
+    dirs[rng.random(120) < 0.2] = np.eye(3)[rng.integers(0, 3)] * rng.choice([-1.0, 1.0])
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    got = g.ray_passes_through(origins, dirs, tris)
+    meets = g.rays_meet_box
+    try:
+        g.rays_meet_box = lambda o, d, a, b: np.ones(len(o), bool)
+        want = g.ray_passes_through(origins, dirs, tris)
+    finally:
+        g.rays_meet_box = meets
+    assert got.any() and not got.all()
+    assert np.array_equal(got, want)
+
+
 def test_what_is_derived_from_a_mesh_is_kept_for_those_arrays_and_read_only():
     v, f = solid({"box": [2, 3, 4]})
     edges = g.mesh_edges(f)

@@ -200,11 +200,20 @@ def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndar
     faces, edges or vertices does not count).
 
     The ray meets the solid in intervals between consecutive hits; it passes through
-    the interior when the middle of such an interval lies inside. ``(k,)`` bool.
+    the interior when the middle of such an interval lies inside. ``(k,)`` bool. Only
+    the rays that meet the mesh's bounding box (:func:`rays_meet_box`) are tested
+    against its triangles: a weld's cone of rays misses most of the parts it is asked
+    about.
     """
     origins = np.asarray(origins, float)
     d = np.broadcast_to(np.asarray(direction, float), origins.shape)
     out = np.zeros(len(origins), bool)
+    if len(tris) == 0:
+        return out
+    near = np.flatnonzero(rays_meet_box(origins, d, tris.min(axis=(0, 1)), tris.max(axis=(0, 1))))
+    if len(near) < len(origins):
+        out[near] = ray_passes_through(origins[near], d[near], tris) if len(near) else False
+        return out
     ray, _, t = ray_hits(origins, d, tris)
     keep = t > 0
     ray, t = ray[keep], np.round(t[keep], 9)
@@ -220,6 +229,21 @@ def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndar
         mids = origins[owner] + (0.5 * (t[gap] + t[gap + 1]))[:, None] * d[owner]
         out[owner[winding_numbers(mids, tris) > 0.9]] = True
     return out
+
+
+def rays_meet_box(origins: np.ndarray, directions: np.ndarray, lo, hi) -> np.ndarray:
+    """Whether each ray from ``origins : (k, 3)`` along ``directions : (k, 3)`` may meet
+    the box ``[lo, hi]`` (the slab test, on the box widened by a margin far above
+    rounding; a ray the test cannot decide, along a face of it, counts as meeting it).
+    ``(k,)`` bool."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    margin = 1e-6 * (1.0 + float(np.max(np.abs(np.r_[lo, hi]))))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = (lo - margin - origins) / directions
+        b = (hi + margin - origins) / directions
+    enter = np.minimum(a, b).max(axis=1)
+    leave = np.maximum(a, b).min(axis=1)
+    return ~(leave < np.maximum(enter, 0.0))
 
 
 def winding_numbers(points: np.ndarray, tris: np.ndarray) -> np.ndarray:
