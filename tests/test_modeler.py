@@ -285,6 +285,11 @@ def test_rays_tested_only_where_they_meet_the_box_say_what_every_ray_says(seed):
     flat = rng.random(120) < 0.5                         # along an axis or in a coordinate plane
     dirs[flat, rng.integers(0, 3, flat.sum())] = 0.0
     dirs[rng.random(120) < 0.2] = np.eye(3)[rng.integers(0, 3)] * rng.choice([-1.0, 1.0])
+    # and some from well outside aimed at its middle, which pass through it
+    centre = 0.5 * (lo + hi)
+    away = rng.normal(size=(20, 3))
+    origins[:20] = centre + 15.0 * away / np.linalg.norm(away, axis=1)[:, None]
+    dirs[:20] = centre - origins[:20]
     dirs /= np.linalg.norm(dirs, axis=1)[:, None]
     got = g.ray_passes_through(origins, dirs, tris)
     meets = g.rays_meet_box
