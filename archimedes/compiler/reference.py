@@ -31,11 +31,10 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..yamlio import Where, check_keys, read_yaml
-from .syntax import scan, split_top
+from .syntax import STRING as _STRING, scan, split_top
 
 _FORM_TOKEN = re.compile(r"\s*(?:(\.\.\.)|('[^']*')|(\\?[.$]?[A-Za-z_][\w.]*)|(:=|<>|<=|>=)|(\S))")
 _NUMBER = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
-_STRING = re.compile(r'"[^"]*"')
 # what a line's shape replaces: strings, numbers standing alone, and names
 _TOKEN = re.compile(r'"[^"]*"|(?<![\w.])\d+(?:\.\d+)?(?:[eE][-+]?\d+)?|\\?\$?[A-Za-z_]\w*')
 _HEAD = re.compile(r"[.\\]?[A-Za-z_][\w.]*")        # a statement's first word

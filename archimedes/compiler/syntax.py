@@ -4,7 +4,10 @@ that its skeletons emit, lives in its folder (``targets/<name>/hook.py``)."""
 
 from __future__ import annotations
 
+import re
+
 NUM = r"-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?"
+STRING = re.compile(r'"[^"]*"')          # a string literal
 
 
 def statement(grammar: dict, line: str):

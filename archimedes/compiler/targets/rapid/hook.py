@@ -13,7 +13,7 @@ import re
 import numpy as np
 
 from archimedes.compiler.robots import FLIP, tool_matrix
-from archimedes.compiler.syntax import NUM, count_arguments, statement
+from archimedes.compiler.syntax import NUM, STRING, count_arguments, statement
 
 RNAME = r"[A-Za-z][A-Za-z0-9_]{0,31}"
 RAPID = {
@@ -97,7 +97,6 @@ CONTROLLER = re.compile(r"^(?:v\d+|z\d+|err_\w+|do\d+|di\d+)$")
 WORD = re.compile(r"(?<![\w.\\])[A-Za-z]\w*(?=\s*(\()?)")
 # the patterns the check matches on every line, compiled once
 _OPTIONAL = re.compile(r"\s*\\\w+(:=\S+)?")
-_STRING = re.compile(r'"[^"]*"')
 _FIRST = re.compile(r"^(\w+)(?=\s|;)")
 _ASSIGNED = re.compile(r"^\w+\s*(\{[^}]*\})?\s*:=")
 _MODULE = re.compile(rf"^MODULE {RNAME}$")
@@ -111,7 +110,7 @@ def _data_named(line: str) -> set[str]:
     and instructions (a name before a parenthesis, or a statement's first word), record
     components (after a dot), optional arguments (after a backslash) and the
     controller's own words."""
-    bare = _STRING.sub('""', line)
+    bare = STRING.sub('""', line)
     first = _FIRST.match(bare)
     out = set()
     for m in WORD.finditer(bare):

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 
-from archimedes.compiler.syntax import NUM, count_arguments, split_top, statement
+from archimedes.compiler.syntax import NUM, STRING, count_arguments, split_top, statement
 
 VNAME = r"[A-Za-z][A-Za-z0-9._]{0,14}"
 
@@ -66,7 +66,6 @@ WORDS = {"set", "trans", "shift", "by", "rz", "move", "moves", "appro", "appros"
          "$encode", "i0", "real", "double", "loc"}
 IDENT = re.compile(r"(?<![\w.])\$?[A-Za-z][\w.]*")
 # the patterns the check matches on every line, compiled once
-_STRING = re.compile(r'"[^"]*"')
 _AUTO_TYPE = re.compile(r"^(?:REAL|DOUBLE|LOC) ")
 _DIMENSIONS = re.compile(r"\[[\d,]*\]$")
 _NAME_END = re.compile(r"[\[ ]")
@@ -77,7 +76,7 @@ _BRACKETS = re.compile(r"\[[^\]]*\]")
 def _names(line: str) -> set[str]:
     """The variables a statement names: its identifiers, less strings, numbers, formats
     and the subset's own words."""
-    bare = _STRING.sub('""', line)
+    bare = STRING.sub('""', line)
     return {n.lower() for n in IDENT.findall(bare) if n.lower() not in WORDS}
 
 
