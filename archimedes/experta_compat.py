@@ -88,7 +88,8 @@ _ORIGINAL = {cls: {n: cls.__dict__[n] if n in cls.__dict__ else getattr(cls, n) 
                                 (OrdinaryMatchNode, ("_reset", "_activate_left", "_activate_right")),
                                 (NotNode, ("_reset", "_activate_left", "_activate_right")),
                                 (OneInputNode, ("activate",)), (TwoInputNode, ("activate_left", "activate_right")),
-                                (FeatureTesterNode, ("_activate",)), (ConflictSetNode, ("_activate",)), (FeatureCheck, ("__call__",)),
+                                (FeatureTesterNode, ("_activate",)), (ConflictSetNode, ("_activate",)),
+                                (FeatureCheck, ("__call__",)),
                                 (Fact, ("__setitem__", "as_dict")), (FactList, ("_get_fact_id",)),
                                 (Field, ("validate",)), (Activation, ("__hash__",)),
                                 (ReteMatcher, ("changes",)))}
