@@ -86,10 +86,11 @@ def test_the_naive_ratio_is_read_beside_each_target():
 
 def test_a_case_over_its_limit_keeps_the_stages_it_finished():
     # the limit leaves a slow machine time for the imports and the load (a 3 s limit did
-    # not, under the parallel tests), and the naive relations of 200 parts take a minute
-    # or more (41 parts' took a minute once, and now under 15 s: the modeler got faster)
-    r = run_case({"family": "stack", "size": 200, "mode": "naive"}, limit=15.0)
-    assert r["outcome"] == "over the 15 s limit" and "load" in r["stages"] and "plan" not in r["stages"]
+    # not, under the parallel tests), and the naive relations of 1000 parts take minutes
+    # (those of 200 parts, and their planning, now finish in 12 to 25 s: the modeler and
+    # the planner got faster, and a case of 200 parts once ended its planning in time)
+    r = run_case({"family": "stack", "size": 1000, "mode": "naive"}, limit=15.0)
+    assert r["outcome"] == "over the 15 s limit" and "load" in r["stages"] and "relations" not in r["stages"]
 
 
 def test_the_multi_family_plans_past_the_cells_reach():
