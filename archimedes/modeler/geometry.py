@@ -206,14 +206,12 @@ def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndar
     about.
     """
     origins = np.asarray(origins, float)
-    d = np.broadcast_to(np.asarray(direction, float), origins.shape)
     out = np.zeros(len(origins), bool)
     if len(tris) == 0:
         return out
+    d = np.broadcast_to(np.asarray(direction, float), origins.shape)
     near = np.flatnonzero(rays_meet_box(origins, d, tris.min(axis=(0, 1)), tris.max(axis=(0, 1))))
-    if len(near) < len(origins):
-        out[near] = ray_passes_through(origins[near], d[near], tris) if len(near) else False
-        return out
+    origins, d = origins[near], d[near]        # the rays tested (``near`` their places in ``out``)
     ray, _, t = ray_hits(origins, d, tris)
     keep = t > 0
     ray, t = ray[keep], np.round(t[keep], 9)
@@ -227,7 +225,7 @@ def ray_passes_through(origins: np.ndarray, direction: np.ndarray, tris: np.ndar
     if len(gap):
         owner = ray[gap]
         mids = origins[owner] + (0.5 * (t[gap] + t[gap + 1]))[:, None] * d[owner]
-        out[owner[winding_numbers(mids, tris) > 0.9]] = True
+        out[near[owner[winding_numbers(mids, tris) > 0.9]]] = True
     return out
 
 
