@@ -386,10 +386,10 @@ def _chain(node) -> tuple[tuple, list]:
     another. The network is not changed once built, so this is worked out once.
 
     Each test is ``(mode, path, arg, test)``: the fact's type (``_TYPE``, ``arg`` the
-    type), a field equal to a constant (``_EQUAL``,
-    ``arg`` the constant), a field bound to a variable (``_BIND``, ``arg`` its name), a
-    field that is only there (``_PRESENT``), each on the field's ``path``, as experta's
-    ``L`` and ``W`` checks do it; any other test is called (``_CALL``)."""
+    type), a field equal to a constant (``_EQUAL``, ``arg`` the constant), a field bound
+    to a variable (``_BIND``, ``arg`` its name), a field that is only there
+    (``_PRESENT``), each on the field's ``path``, as experta's ``L`` and ``W`` checks do
+    it; any other test is called (``_CALL``)."""
     chain = node.__dict__.get("_chain")
     if chain is None:
         tests, last = [_compiled(node.matcher)], node
@@ -410,17 +410,21 @@ def _compiled(test) -> tuple:
     if type(test) is not FeatureCheck:
         return _CALL, (), None, test
     what, how = test.what, test.expected
-    if isinstance(what, str):
-        path = () if what.startswith("__") or what.endswith("__") else tuple(
-            int(p) if p.isnumeric() else p for p in what.split("__"))
-    else:
-        path = (what,)
+    path = _path(what) if isinstance(what, str) else (what,)
     kind, bind = test.check.__name__, getattr(how, "__bind__", None)
     if kind == "equal_literal" and type(how) is L and bind is None:
         return _EQUAL, path, how.value, test
     if kind == "wildcard_match" and type(how) is W:
         return (_PRESENT, path, None, test) if bind is None else (_BIND, path, bind, test)
     return _CALL, (), None, test
+
+
+def _path(what: str) -> tuple:
+    """The keys a field test's ``what`` reads, in turn (experta's ``a__0__b`` is
+    ``fact["a"][0]["b"]``; a name of experta's own ``__x__`` form is the fact itself)."""
+    if what.startswith("__") or what.endswith("__"):
+        return ()
+    return tuple(int(p) if p.isnumeric() else p for p in what.split("__"))
 
 
 def _feature_check() -> None:
@@ -435,8 +439,7 @@ def _feature_check() -> None:
             if isinstance(what, str):
                 path = paths.get(what)
                 if path is None:
-                    path = paths[what] = () if what.startswith("__") or what.endswith("__") else tuple(
-                        int(p) if p.isnumeric() else p for p in what.split("__"))
+                    path = paths[what] = _path(what)
                 try:
                     for p in path:
                         record = record[p]
