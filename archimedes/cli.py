@@ -651,12 +651,14 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from .model.meshes import ALLOW_OUTSIDE
     from .relations.cache import ENABLED
+    from .timing import fewer_collections
 
     # the options that hold for the whole command, and only for it (main may be called again)
     settings = [ALLOW_OUTSIDE.set(bool(getattr(args, "allow_outside", False))),
                 ENABLED.set(not getattr(args, "no_cache", False))]
     try:
-        return args.func(args)
+        with fewer_collections():
+            return args.func(args)
     except ArchimedesError as exc:
         print(f"archimedes: {exc}", file=sys.stderr)
         return exc.exit_code

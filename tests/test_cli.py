@@ -62,6 +62,32 @@ def test_debug_works_before_and_after_the_command(monkeypatch):
             cli.main(argv)
 
 
+def test_a_command_runs_with_fewer_collections_and_leaves_the_collector_as_it_was(monkeypatch, run_cli):
+    import gc
+
+    import archimedes.cli as cli
+    from archimedes.errors import InputError
+    from archimedes.timing import YOUNG_THRESHOLD
+
+    seen = []
+
+    def command(args):
+        seen.append((gc.get_threshold(), gc.get_freeze_count()))
+        if len(seen) == 2:
+            raise InputError("a bad input", "x.yaml")
+        return 0
+
+    monkeypatch.setattr(cli, "cmd_rules", command)
+    before = gc.get_threshold()
+    assert gc.get_freeze_count() == 0
+    assert run_cli("rules")[0] == 0
+    assert run_cli("rules")[0] == 2            # one that fails restores it too
+    for threshold, frozen in seen:          # the objects made before the command frozen
+        assert threshold[0] >= YOUNG_THRESHOLD and threshold[1:] == before[1:]
+        assert frozen > 1000
+    assert gc.get_threshold() == before and gc.get_freeze_count() == 0
+
+
 def test_the_installed_command_reports_errors_without_a_traceback(tmp_path):
     bad = tmp_path / "a.yaml"
     bad.write_text("units: mm\nparts: [{name: a, shape: {box: [1, 1]}}]\n")

@@ -247,13 +247,14 @@ def _orphan_guard(timeout: float | None, folder: Path) -> None:
 
 def main(argv: list[str]) -> int:
     from ..fileio import atomic_write
-    from ..timing import StageClock
+    from ..timing import StageClock, fewer_collections
 
     folder = Path(argv[0])
     job = json.loads((folder / "job.json").read_text())
     _orphan_guard(job["timeout"], folder)
     clock = StageClock(on_start=lambda stage: (folder / "stage").write_text(stage))
-    record = run_stages(job, folder / "out", clock)
+    with fewer_collections():
+        record = run_stages(job, folder / "out", clock)
     atomic_write(folder / "record.json", json.dumps(record, sort_keys=True))
     return 0
 

@@ -198,4 +198,7 @@ def _naive(asm, clock) -> None:
 
 
 if __name__ == "__main__":
-    run_case(json.loads(sys.argv[1]))
+    from ..timing import fewer_collections
+
+    with fewer_collections():
+        run_case(json.loads(sys.argv[1]))
