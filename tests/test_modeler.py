@@ -726,3 +726,34 @@ def test_pairs_whose_boxes_share_no_volume_are_not_intersected_for_their_overlap
         assert not any(dismissed) and max(found) > 0.0 and len(listed) == 1
     else:
         assert any(dismissed) and max(found) == 0.0 and not listed
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "automate_00077", "automate_00014", "stack_12"])
+def test_planar_patches_from_the_faces_near_the_other_part_are_all_there_are(name, monkeypatch):
+    """The planar contacts look only at the faces of each part within the test's reach
+    of the other part's box (issue 21): every pair near each other has the same patches,
+    to the bit, as from all their faces, and faces are left out (a pin's pair with a
+    disk looks at one hole of the disk)."""
+    import archimedes.modeler.manifold_modeler as mm
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    family, _, size = name.partition("_")
+    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
+    m = ManifoldModeler(asm)
+    near = mm._faces_near
+    left_out = []
+
+    def counted(tris, vertices, reach):
+        keep = near(tris, vertices, reach)
+        left_out.append(int((~keep).sum()))
+        return keep
+
+    pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
+             if mm._boxes_near(m._mesh(a)[0], m._mesh(b)[0], 2 * m.gap)]
+    monkeypatch.setattr(mm, "_faces_near", counted)
+    found = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    monkeypatch.setattr(mm, "_faces_near", lambda tris, *_: np.ones(len(tris), bool))
+    every = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    assert found == every
+    assert sum(map(len, found)) > 0 and sum(left_out) > 0

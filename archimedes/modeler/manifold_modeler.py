@@ -519,10 +519,17 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
     """Opposed faces, coplanar or facing across a gap of at most ``gap``; the area is
     the exact intersection of the two face sets. Patches that would all be facets of one
     of ``fits`` (:func:`_facets_on_fit`) are not worked out."""
+    # only faces within the test's reach of the other part's box can share a patch with
+    # it (a face farther away along an axis is, within the plane, apart from every face
+    # of the other): a pin's faces meet one hole of a disk, not the disk's hundreds
+    reach = gap + 4 * tol.contact
     ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
+    ta, tb = ta[_faces_near(ta, vb, reach)], tb[_faces_near(tb, va, reach)]
+    if not len(ta) or not len(tb):
+        return []
     na, nb = g.face_normals(ta), g.face_normals(tb)
     da, db = np.einsum("ij,ij->i", na, ta[:, 0]), np.einsum("ij,ij->i", nb, tb[:, 0])
-    key_a = np.round(na, 4)
+    key_a = np.round(na, 4) + 0.0          # (no negative zeros: a key whichever face comes first)
     out = []
     keys, group = np.unique(key_a, axis=0, return_inverse=True)
     group = group.ravel()
@@ -566,6 +573,13 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
             point = cx * u + cy * w + off * tol.contact * n
             out.append(Contact(a, b, "planar", round(float(area), 6), _t(point), normal=_t(n)))
     return out
+
+
+def _faces_near(tris: np.ndarray, vertices: np.ndarray, reach: float) -> np.ndarray:
+    """Which of the triangles ``tris`` have boxes within ``reach`` of the box of
+    ``vertices`` (the other part's), ``(len(tris),)`` bool."""
+    lo, hi = vertices.min(0) - reach, vertices.max(0) + reach
+    return np.all(tris.max(axis=1) >= lo, axis=1) & np.all(tris.min(axis=1) <= hi, axis=1)
 
 
 def _facing_planes(units, group, da, nb, db, gap: float) -> np.ndarray:
@@ -613,11 +627,7 @@ def _cylindrical_contacts(a, b, va, fa, vb, fb) -> list[Contact]:
     ta, tb = g.triangles(va, fa), g.triangles(vb, fb)
     na, nb = g.face_normals(ta), g.face_normals(tb)
     reach = tol.fit_clearance + tol.contact
-    lo, hi = vb.min(0) - reach, vb.max(0) + reach
-    near = np.all(ta.max(axis=1) >= lo, axis=1) & np.all(ta.min(axis=1) <= hi, axis=1)
-    idx = np.flatnonzero(near)
-    near_b = np.all(tb.max(axis=1) >= va.min(0) - reach, axis=1) & np.all(tb.min(axis=1) <= va.max(0) + reach, axis=1)
-    jdx = np.flatnonzero(near_b)
+    idx, jdx = np.flatnonzero(_faces_near(ta, vb, reach)), np.flatnonzero(_faces_near(tb, va, reach))
     if len(idx) == 0 or len(jdx) == 0:
         return []
     # a face of a and a face of b facing each other across a gap below the fit clearance,
