@@ -757,3 +757,52 @@ def test_planar_patches_from_the_faces_near_the_other_part_are_all_there_are(nam
     every = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
     assert found == every
     assert sum(map(len, found)) > 0 and sum(left_out) > 0
+
+
+@pytest.mark.parametrize("name", ["pattern_wheel", "shaft_housing"])
+def test_normal_keys_skipped_as_facets_of_a_fit_have_every_patch_on_it(name):
+    """The planar contacts' test of a whole normal key (issue 21): every plane of a key it
+    skips has its patch on the fit by the patch-by-patch test (:func:`_facets_on_fit`),
+    for the fits found and for fits about them (wider and narrower by up to twice the
+    tolerance, moved across the axis, the axis tilted by a microradian); and it skips
+    keys of the fits found."""
+    import dataclasses
+
+    import archimedes.modeler.manifold_modeler as mm
+
+    asm = load_assembly(name)
+    m = ManifoldModeler(asm)
+    c, inside = tol.contact, tol.fit_clearance + tol.contact
+    skipped, checked = 0, 0
+    for i, a in enumerate(asm.names):
+        for b in asm.names[i + 1:]:
+            va, fa = m._mesh(a)
+            vb, fb = m._mesh(b)
+            fits = mm._cylindrical_contacts(a, b, va, fa, vb, fb)
+            if not fits:
+                continue
+            ta = g.triangles(va, fa)
+            na = g.face_normals(ta)
+            da = np.einsum("ij,ij->i", na, ta[:, 0])
+            keys, group = np.unique(np.round(na, 4) + 0.0, axis=0, return_inverse=True)
+            group = group.ravel()
+            length = np.linalg.norm(keys, axis=1)
+            units = keys / np.where(length > 0.5, length, 1.0)[:, None]
+            for f in fits:
+                axis = np.array(f.axis)
+                side = g.unit(np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0]))
+                variants = [dataclasses.replace(f, radius=f.radius + s * inside)
+                            for s in (0.0, -2.0, -1.1, -0.9, -0.5, 0.5, 0.9, 1.1, 2.0)]
+                variants += [dataclasses.replace(f, point=tuple(np.array(f.point) + s * inside * side))
+                             for s in (-1.0, -0.5, 0.5, 1.0)]
+                variants.append(dataclasses.replace(f, axis=tuple(g.unit(axis + 1e-6 * side))))
+                for v, moved in enumerate(variants):
+                    for k in np.flatnonzero(mm._keys_on_fit(units, group, ta, da, [moved]) & (length > 0.5)):
+                        sa = np.flatnonzero(group == k)
+                        n = g.unit(keys[k])
+                        for off in np.unique(np.round(da[sa] / c)):
+                            pa = sa[np.abs(da[sa] - off * c) <= c]
+                            assert mm._facets_on_fit(ta[pa].reshape(-1, 3), n, off * c, [moved]), (a, b, v, k)
+                            checked += 1
+                        skipped += v == 0
+    assert skipped > 0 and checked > skipped

@@ -488,6 +488,41 @@ def _facets_on_fit(points: np.ndarray, n: np.ndarray, level: float, fits: list[C
     return False
 
 
+def _keys_on_fit(units: np.ndarray, group: np.ndarray, tris: np.ndarray, offsets: np.ndarray,
+                 fits: list[Contact]) -> np.ndarray:
+    """For each normal key of A's faces (``units``; the faces' ``group``, their corners
+    ``tris`` and their planes' ``offsets``), whether every patch among its faces, in any
+    of its planes, would be :func:`_facets_on_fit` one of ``fits``: that test, with its
+    tolerance and margin, over all the key's faces and the span of its planes at once
+    (a superset of any one patch's). The facets of a disk's hole around a pin are dozens
+    of keys, each one plane, none of which need be gone through one by one.
+    ``(len(units),)`` bool."""
+    out = np.zeros(len(units), bool)
+    if not fits or not len(units):
+        return out
+    inside = tol.fit_clearance + tol.contact - 1e-6
+    level = np.round(offsets / tol.contact)              # the planes the patches are in
+    lo, hi = np.full(len(units), np.inf), np.full(len(units), -np.inf)
+    np.minimum.at(lo, group, level)
+    np.maximum.at(hi, group, level)
+    lo, hi = lo * tol.contact, hi * tol.contact
+    for f in fits:
+        axis, centre = np.array(f.axis), np.array(f.point)
+        along = np.abs(units @ axis) <= 1e-9              # a plane along the fit's axis
+        if not along.any():
+            continue
+        # a corner's distance from the axis, in a plane along it at level L: the plane's
+        # own distance (L - centre . n) and the corner's across it (along axis x n)
+        across = cross(axis, units)
+        spread = np.zeros(len(units))
+        np.maximum.at(spread, group, (np.einsum("mkj,mj->mk", tris - centre, across[group]) ** 2).max(axis=1))
+        mid = units @ centre
+        farthest = np.sqrt(np.maximum((lo - mid) ** 2, (hi - mid) ** 2) + spread)
+        nearest = np.where((lo <= mid) & (mid <= hi), 0.0, np.minimum(np.abs(lo - mid), np.abs(hi - mid)))
+        out |= along & (farthest <= f.radius + inside) & (nearest >= f.radius - inside)
+    return out
+
+
 def _rounded(x: np.ndarray) -> np.ndarray:
     """``x`` rounded to 1e-9 (mm or unit vector), with no negative zeros: a cache key."""
     return np.round(np.asarray(x, float), 9) + 0.0
@@ -538,7 +573,7 @@ def _planar_contacts(a, b, va, fa, vb, fb, gap: float, fits: list[Contact] = ())
     # a's faces by their normal's key, each key's in ascending order
     by_key = np.argsort(group, kind="stable")
     starts = np.searchsorted(group[by_key], np.arange(len(keys) + 1))
-    live = _facing_planes(units, group, da, nb, db, gap)
+    live = _facing_planes(units, group, da, nb, db, gap) & ~_keys_on_fit(units, group, ta, da, fits)
     for k in np.flatnonzero((length > 0.5) & live):                 # not degenerate faces
         key = keys[k]
         sa = by_key[starts[k]:starts[k + 1]]
