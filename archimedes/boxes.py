@@ -30,6 +30,9 @@ def overlapping_pairs(boxes: np.ndarray, margin: float = 0.0) -> list[tuple[int,
     return sorted(out)
 
 
+DENSE_PAIRS = 1 << 20       # box_pairs tests up to this many pairs all at once
+
+
 def box_pairs(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.ndarray,
               margin: float = 0.0, cell=None) -> tuple[np.ndarray, np.ndarray]:
     """Index arrays ``(i, j)``, ordered by ``i`` then ``j``, of every box ``i`` of set A
@@ -43,6 +46,15 @@ def box_pairs(lo_a: np.ndarray, hi_a: np.ndarray, lo_b: np.ndarray, hi_b: np.nda
     empty = np.zeros(0, np.int64)
     if len(lo_a) == 0 or len(lo_b) == 0:
         return empty, empty
+    if len(lo_a) * len(lo_b) <= DENSE_PAIRS:
+        # few enough to test every pair at once (two plates face to face: thousands of
+        # their triangles' boxes meet, each in many cells of a grid)
+        meet = np.ones((len(lo_a), len(lo_b)), bool)
+        for axis in range(3):
+            meet &= lo_a[:, None, axis] <= hi_b[None, :, axis]
+            meet &= lo_b[None, :, axis] <= hi_a[:, None, axis]
+        i, j = np.nonzero(meet)
+        return i.astype(np.int64), j.astype(np.int64)
     origin = np.minimum(lo_a.min(axis=0), lo_b.min(axis=0))
     top = np.maximum(hi_a.max(axis=0), hi_b.max(axis=0))
     span = top - origin

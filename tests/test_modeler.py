@@ -659,21 +659,30 @@ def test_unique_rows_are_numpys(m, k, scale, seed):
 @given(st.integers(0, 80), st.integers(0, 80), st.floats(0.001, 20.0), st.sampled_from([0.0, 0.05]),
        st.booleans(), st.integers(0, 2**32 - 1))
 def test_box_pairs_are_every_overlapping_pair(n, m, size, margin, points, seed):
-    """The grid hash's pairs are exactly the pairs of boxes that overlap, grown by the
-    margin, in order, whatever the boxes' sizes (points against boxes, long boxes against
-    short ones: the cell is sized by one set, coarsened for the other)."""
-    from archimedes.boxes import box_pairs
+    """The grid hash's pairs, and those of the test of every pair at once that small sets
+    take, are exactly the pairs of boxes that overlap, grown by the margin, in order,
+    whatever the boxes' sizes (points against boxes, long boxes against short ones: the
+    cell is sized by one set, coarsened for the other)."""
+    import archimedes.boxes as boxes
 
     rng = np.random.default_rng(seed)
     lo_a = rng.uniform(0, 10, (n, 3))
     hi_a = lo_a if points else lo_a + rng.exponential(size, (n, 3)) * (rng.random((n, 3)) < 0.8)
     lo_b = rng.uniform(0, 10, (m, 3))
     hi_b = lo_b + rng.exponential(size, (m, 3))
-    i, j = box_pairs(lo_a, hi_a, lo_b, hi_b, margin)
     meet = np.all((lo_a[:, None] - margin <= hi_b[None] + margin) & (lo_b[None] - margin <= hi_a[:, None] + margin),
                   axis=2)
     want_i, want_j = np.nonzero(meet)
-    assert np.array_equal(i, want_i) and np.array_equal(j, want_j)
+    dense = boxes.DENSE_PAIRS
+    assert n * m <= dense
+    for limit in (dense, 0):                 # all at once; the grid hash
+        boxes.DENSE_PAIRS = limit
+        try:
+            i, j = boxes.box_pairs(lo_a, hi_a, lo_b, hi_b, margin)
+        finally:
+            boxes.DENSE_PAIRS = dense
+        assert i.dtype == j.dtype == np.int64
+        assert np.array_equal(i, want_i) and np.array_equal(j, want_j)
 
 
 def test_a_fit_reports_its_axis_as_asked_each_time():
