@@ -433,12 +433,7 @@ def test_planar_patches_found_past_the_facing_planes_broad_phase_are_all_there_a
     some normals that B's faces oppose (a disk's side facets, opposite the facets of
     the holes in the disk below)."""
     import archimedes.modeler.manifold_modeler as mm
-    from archimedes.model.generate import FAMILIES
-    from archimedes.model.loader import assembly_from_spec
 
-    family, _, size = name.partition("_")
-    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
-    m = ManifoldModeler(asm)
     facing = mm._facing_planes
     dismissed = []
 
@@ -448,14 +443,31 @@ def test_planar_patches_found_past_the_facing_planes_broad_phase_are_all_there_a
         dismissed.append(int((opposed & ~live).sum()))
         return live
 
-    pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
-             if mm._boxes_near(m._mesh(a)[0], m._mesh(b)[0], 2 * m.gap)]
-    monkeypatch.setattr(mm, "_facing_planes", counted)
-    found = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
-    monkeypatch.setattr(mm, "_facing_planes", lambda units, *_: np.ones(len(units), bool))
-    every = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    found, every = _planar_contacts_of_near_pairs(name, monkeypatch, "_facing_planes", counted,
+                                                  lambda units, *_: np.ones(len(units), bool))
     assert found == every
     assert sum(map(len, found)) > 0 and sum(dismissed) > 0
+
+
+def _planar_contacts_of_near_pairs(name, monkeypatch, phase: str, counted, everything):
+    """The planar contacts of every pair of model ``name`` (a library model or
+    ``family_size``) near each other: with the broad phase ``phase`` of the modeler
+    replaced by ``counted`` (which counts what it leaves out), and by ``everything``
+    (which leaves nothing out)."""
+    import archimedes.modeler.manifold_modeler as mm
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    family, _, size = name.partition("_")
+    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
+    m = ManifoldModeler(asm)
+    pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
+             if mm._boxes_near(m._mesh(a)[0], m._mesh(b)[0], 2 * m.gap)]
+    out = []
+    for phase_now in (counted, everything):
+        monkeypatch.setattr(mm, phase, phase_now)
+        out.append([mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs])
+    return out
 
 
 @settings(max_examples=300, deadline=None)
@@ -744,12 +756,7 @@ def test_planar_patches_from_the_faces_near_the_other_part_are_all_there_are(nam
     to the bit, as from all their faces, and faces are left out (a pin's pair with a
     disk looks at one hole of the disk)."""
     import archimedes.modeler.manifold_modeler as mm
-    from archimedes.model.generate import FAMILIES
-    from archimedes.model.loader import assembly_from_spec
 
-    family, _, size = name.partition("_")
-    asm = assembly_from_spec(FAMILIES[family](int(size)), name) if family in FAMILIES else load_assembly(name)
-    m = ManifoldModeler(asm)
     near = mm._faces_near
     left_out = []
 
@@ -758,12 +765,8 @@ def test_planar_patches_from_the_faces_near_the_other_part_are_all_there_are(nam
         left_out.append(int((~keep).sum()))
         return keep
 
-    pairs = [(a, b) for i, a in enumerate(asm.names) for b in asm.names[i + 1:]
-             if mm._boxes_near(m._mesh(a)[0], m._mesh(b)[0], 2 * m.gap)]
-    monkeypatch.setattr(mm, "_faces_near", counted)
-    found = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
-    monkeypatch.setattr(mm, "_faces_near", lambda tris, *_: np.ones(len(tris), bool))
-    every = [mm._planar_contacts(a, b, *m._mesh(a), *m._mesh(b), m.gap) for a, b in pairs]
+    found, every = _planar_contacts_of_near_pairs(name, monkeypatch, "_faces_near", counted,
+                                                  lambda tris, *_: np.ones(len(tris), bool))
     assert found == every
     assert sum(map(len, found)) > 0 and sum(left_out) > 0
 
