@@ -818,3 +818,36 @@ def test_normal_keys_skipped_as_facets_of_a_fit_have_every_patch_on_it(name):
                             checked += 1
                         skipped += v == 0
     assert skipped > 0 and checked > skipped
+
+
+def test_a_collision_the_halfway_boolean_misses_is_found_by_the_free_distance(monkeypatch):
+    """The exact collision test (issue 21) tries one boolean, halfway across the range
+    where the two parts can meet, and leaves the rest to the exact free distance: every
+    pair and direction the gearbox's blocking asks it answers as the free distance does,
+    and some of its collisions are those the free distance finds (the housing moved up
+    onto the output gear, a shaft moved sideways into the housing's wall: met away from
+    the middle of the range)."""
+    from archimedes.model import load_assembly
+    from archimedes.relations import analyze
+
+    asked, found_late = [], []
+    collides, free_distance = g.collides, g.free_distance
+
+    def recorded(va, fa, vb, fb, d, contact=None):
+        asked.append((va, fa, vb, fb, d, contact))
+        return collides(va, fa, vb, fb, d, contact)
+
+    def measured(*args, **kwargs):
+        out = free_distance(*args, **kwargs)
+        found_late.append(bool(np.isfinite(out)))
+        return out
+
+    monkeypatch.setattr(g, "collides", recorded)
+    monkeypatch.setattr(g, "free_distance", measured)
+    asm = load_assembly("gearbox")
+    analyze(asm, ManifoldModeler(asm))
+    assert any(found_late) and len(asked) > 20
+    monkeypatch.setattr(g, "free_distance", free_distance)
+    for va, fa, vb, fb, d, contact in asked:
+        exact = free_distance(va, fa, vb, fb, g.unit(d), tol.contact if contact is None else contact, snap=False)
+        assert collides(va, fa, vb, fb, d, contact) == bool(np.isfinite(exact))

@@ -557,9 +557,12 @@ def collides(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, dir
              contact: float | None = None) -> bool:
     """Whether solid A translating along ``direction`` (any distance) cuts into solid B.
 
-    A few translations across the range where the two can meet are tried first with
-    manifold3d's boolean: a plain common volume at one of them proves the collision
-    (a pin moved sideways in its hole). Otherwise :func:`free_distance` decides.
+    The translation halfway across the range where the two can meet is tried first with
+    manifold3d's boolean: a plain common volume there proves the collision (a pin moved
+    sideways in its hole; on the bundled and the real-CAD models all but 14 of the
+    collisions are found so). Otherwise :func:`free_distance` decides, exactly: more
+    probes found those 14 too, at the cost of six booleans for every pair that does not
+    collide (the arbor leaving the wheel's disks upwards).
     """
     contact = tol.contact if contact is None else contact
     d = unit(direction)
@@ -569,16 +572,10 @@ def collides(va: np.ndarray, fa: np.ndarray, vb: np.ndarray, fb: np.ndarray, dir
     if t_hi > t_lo:
         man_a, man_b = _manifold_of(_eroded(va, fa, 0.5 * contact), fa), _manifold_of(vb, fb)
         if man_a is not None and man_b is not None:
-            span = t_hi - t_lo
-            # any probe that cuts in answers, so their order is only speed: the middle,
-            # then the clearances fits leave (28% fewer booleans on the bundled models
-            # than in order of distance)
-            probes = [t_lo + 0.5 * span] + [t_lo + x for x in (1.0, 0.25, 4.0) if x < span] + \
-                [t_lo + 0.25 * span, t_lo + 0.75 * span] + [t_lo + x for x in (0.05,) if x < span]
-            for t in dict.fromkeys(probes):
-                common = man_a.translate(tuple(float(x) for x in t * d)) ^ man_b
-                if not common.is_empty() and common.volume() > CLEAR_OVERLAP:
-                    return True
+            t = t_lo + 0.5 * (t_hi - t_lo)
+            common = man_a.translate(tuple(float(x) for x in t * d)) ^ man_b
+            if not common.is_empty() and common.volume() > CLEAR_OVERLAP:
+                return True
     return bool(np.isfinite(free_distance(va, fa, vb, fb, d, contact, snap=False)))
 
 
