@@ -488,6 +488,53 @@ def test_a_part_on_a_rounded_underside_gets_a_seat_in_its_cradle():
     assert footed.parts["socket"].solid.min_gap(sleeve, 1.0) == pytest.approx(CLEARANCE, abs=0.05)
 
 
+@pytest.mark.parametrize("name", ["pattern_wheel", "shaft_housing", "gearbox", "automate_00255", "automate_00014"])
+def test_a_cradle_is_the_first_sleeve_that_cuts_into_nothing(name):
+    """A cradle's design (issue 21) rejects at once a part whose lowest sleeve cuts into
+    another part, since every taller sleeve holds the lowest: for every part of these
+    models, upright on the table, it gives what trying each sleeve from the tallest down
+    gives (the real pairs' sockets get one; the wheel's cogs, whose sleeves rise from
+    the table through the disks they stand on, none)."""
+    import manifold3d as mf
+
+    from archimedes.model.csg import manifold_to_arrays
+    from archimedes.modeler.seat import seat
+    from archimedes.planner import fixtures as fx
+
+    asm = load_assembly(name)
+    up = (0.0, 0.0, 1.0)
+    table = min(float(p.design_vertices[:, 2].min()) for p in asm.parts.values())
+
+    def tried_in_turn(part):
+        to = fx._to_frame(up)
+        s = fx._apply(asm.parts[part].solid, to)
+        lo, hi = s.bounding_box()[2], s.bounding_box()[5]
+        sil = s.project()
+        ring = sil.offset(fx.CLEARANCE + fx.WALL, mf.JoinType.Round) - sil.offset(fx.CLEARANCE, mf.JoinType.Round)
+        for share in (0.5, 0.3, 0.15):
+            height = max(share * (hi - lo), min(fx.MIN_CRADLE_MM, hi - lo)) + (lo - table)
+            if height <= 0:
+                return None
+            solid = fx._apply(mf.Manifold.extrude(ring, height).translate((0, 0, table)) + seat(s, table, height),
+                              np.linalg.inv(to))
+            if all(fx._apart(solid, asm.parts[o].solid) or (solid ^ asm.parts[o].solid).volume() <= 1e-3
+                   for o in asm.names):
+                return manifold_to_arrays(solid)
+        return None
+
+    designed = []
+    for part in asm.names:
+        got, want = fx._design_cradle(asm, part, up, table, None), tried_in_turn(part)
+        assert (got is None) == (want is None), part
+        if got is not None:
+            designed.append(part)
+            assert np.array_equal(got.vertices, want[0]) and np.array_equal(got.faces, want[1]), part
+    if name.startswith("automate"):
+        assert designed
+    if name == "pattern_wheel":
+        assert not {"cog_1", "cog_2", "cog_3", "cog_4"} & set(designed)
+
+
 def test_only_the_rules_invert_a_plan():
     """00077's socket topples upright; a rule asks for the inverted sequence and gets it.
     With the invert rules disabled the controller never inverts: it designs a cradle."""

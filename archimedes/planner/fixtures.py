@@ -186,14 +186,28 @@ def _design_cradle(asm, part, up, table, name) -> FixtureDesign | None:
     lo, hi = s.bounding_box()[2], s.bounding_box()[5]
     sil = s.project()
     ring = sil.offset(CLEARANCE + WALL, mf.JoinType.Round) - sil.offset(CLEARANCE, mf.JoinType.Round)
-    for share in (0.5, 0.3, 0.15):
+    shares = (0.5, 0.3, 0.15)
+
+    def sleeve(share):
         height = max(share * (hi - lo), min(MIN_CRADLE_MM, hi - lo)) + (lo - table)
         if height <= 0:
             return None
-        sleeve = mf.Manifold.extrude(ring, height).translate((0, 0, table)) + seat(s, table, height)
-        solid = _apply(sleeve, back)
-        if all(_apart(solid, asm.parts[other].solid) or (solid ^ asm.parts[other].solid).volume() <= 1e-3
-               for other in asm.names):
+        return _apply(mf.Manifold.extrude(ring, height).translate((0, 0, table)) + seat(s, table, height), back)
+
+    def cut(solid, other, most: float) -> bool:
+        return not _apart(solid, asm.parts[other].solid) and (solid ^ asm.parts[other].solid).volume() > most
+
+    # each sleeve holds the lower ones (the seat and the ring, cut lower): a part the
+    # lowest cuts into plainly, every one does (a cog's sleeve, from the table up
+    # through the disks it stands on), and one boolean says so
+    lowest = sleeve(shares[-1])
+    if lowest is not None and any(cut(lowest, other, 2e-3) for other in asm.names):
+        return None
+    for share in shares:
+        solid = sleeve(share)
+        if solid is None:
+            return None
+        if not any(cut(solid, other, 1e-3) for other in asm.names):
             v, f = manifold_to_arrays(solid)
             return FixtureDesign(name or f"cradle_{part}", "cradle", tuple(float(x) for x in up), {}, (part,), v, f)
     return None
