@@ -64,8 +64,8 @@ def fewer_collections(young: int = YOUNG_THRESHOLD):
     threshold the collector ran about 1 200 times on the 1000-part stack, nine of them
     over the whole heap: 1.0 s of its 8.7 s. Here the objects that exist on entry are
     frozen (:func:`gc.freeze`: never examined again, as they are never garbage) and the
-    youngest generation is collected every ``young`` allocations: 0.2 s, at 3 % more
-    peak memory. On exit the threshold is restored and the frozen objects unfrozen
+    youngest generation is collected every ``young`` allocations: about 0.3 s, at 3 %
+    more peak memory. On exit the threshold is restored and the frozen objects unfrozen
     (unless some were frozen before), so a process that goes on (a test calling the
     command line) is as it was."""
     before, frozen = gc.get_threshold(), gc.get_freeze_count()
