@@ -116,8 +116,10 @@ def test_batch_on_a_dask_cluster_gives_the_local_results(tmp_path, run_cli, monk
     local = ["batch", "gen", "tall_stack", "--compile", "vplus,pert", "--out"]
     code, _, err = run_cli(*local, "local")
     assert code == 3, err
+    # (the scheduler's web server on a free port: with None it still takes 8787, and warns
+    # when another process, a user's own cluster, has that one)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None, local_directory=str(tmp_path / "dask")) as cluster:
+                                  dashboard_address=":0", local_directory=str(tmp_path / "dask")) as cluster:
         code, _, err = run_cli(*local, "dask", "--scheduler", cluster.scheduler_address)
     assert code == 3, err
     a, b = _summary(tmp_path / "local"), _summary(tmp_path / "dask")
