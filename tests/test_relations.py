@@ -353,6 +353,33 @@ def test_pairs_standing_alike_share_their_verdicts(monkeypatch):
     assert 3 * len(shared.oracle._verdicts) < len(alone.oracle._verdicts)
 
 
+@pytest.mark.parametrize("model", ["stack_40", "pattern_wheel", "gearbox"])
+def test_pairs_apart_along_a_direction_share_their_silhouettes_overlap(monkeypatch, model):
+    """The silhouettes' overlap along a direction is worked out once for pairs that
+    differ only in how far apart they stand along it (issue 21: a tower's disks, one
+    over another at every distance): the relations are the same as when every pair's
+    silhouettes are intersected on their own, and on the stack far fewer are."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.relations import analysis, blocking
+
+    def make():
+        return assembly_from_spec(FAMILIES["stack"](40), model) if model == "stack_40" else load_assembly(model)
+
+    asm = make()
+    shared = analysis._analyze(asm, ManifoldModeler(asm), blocking.BlockingOracle)
+    across = blocking.BlockingOracle._across
+    monkeypatch.setattr(blocking.BlockingOracle, "_across", lambda self, a, b, d: (a, b) + across(self, a, b, d))
+    asm = make()
+    alone = analysis._analyze(asm, ManifoldModeler(asm), blocking.BlockingOracle)
+    assert shared.to_data() == alone.to_data() and shared.exact_tests == alone.exact_tests
+    assert len(shared.oracle._common) <= len(alone.oracle._common)
+    assert len(shared.oracle._covered) <= len(alone.oracle._covered)
+    if model == "stack_40":
+        assert 3 * len(shared.oracle._common) < 2 * len(alone.oracle._common)
+        assert len(shared.oracle._covered) < len(alone.oracle._covered)
+
+
 def test_a_silhouette_moved_from_an_identical_part_is_the_part_s_own():
     """Identical parts turned alike are projected once along a direction and the
     projection moved to each (issue 21): every pin's and disk's silhouette of a stack

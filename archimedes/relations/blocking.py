@@ -13,7 +13,9 @@ cut into B. Pairs are decided cheapest-first, each step exact:
 Pairs of identical parts standing alike (the same part models, turned the same way, in
 the same relative pose: a pattern's pins in their holes, a tower's disks) differ by a
 translation only, so each step above gives them the same verdict; it is worked out for
-one of them.
+one of them. The silhouettes' overlap depends on less: the two part models, the way
+each is turned, and where B stands from A across ``d`` (not along it), so the pairs of
+a tower, one part over another at every distance along it, share one boolean.
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ class BlockingOracle:
         self._cache: dict[tuple[int, int, tuple], bool] = {}
         self._verdicts: dict[tuple, bool | str] = {}    # by _alike: False, True, or "exact"
         self._shadowed: dict[tuple, bool] = {}
+        # by _across: [overlapping, wide enough (None: not asked), the overlap]; covered
+        self._common: dict[tuple, list] = {}
+        self._covered: dict[tuple, bool] = {}
         self._pairs: dict[tuple[str, str], tuple] = {}
         self._candidates: dict[tuple[str, tuple], tuple[str, ...]] = {}
         self._projected: dict[tuple, tuple[str, mf.CrossSection]] = {}
@@ -57,6 +62,16 @@ class BlockingOracle:
             pa, pb = self.assembly.parts[a], self.assembly.parts[b]
             pair = self._pairs[(a, b)] = (pa.signature, pb.signature, pa.turn, pa.pose_of(pb))
         return pair + (d,)
+
+    def _across(self, a: str, b: str, d: tuple) -> tuple:
+        """What the two silhouettes' overlap along ``d`` depends on: each part's model and
+        turn (which set its silhouette's shape, see :meth:`silhouette`), and B's offset
+        from A in the plane across ``d`` (to 1e-9). Pairs that differ only by how far
+        apart they stand along ``d`` share it."""
+        r, _, _ = self._frame(d)
+        pa, pb = self.assembly.parts[a], self.assembly.parts[b]
+        shift = r @ (pb.world_from_part[:3, 3] - pa.world_from_part[:3, 3])
+        return (pa.signature, pa.turn, pb.signature, pb.turn, d, (np.round(shift[:2], 9) + 0.0).tobytes())
 
     # --- per-direction data -----------------------------------------------------------
     @lru_cache(maxsize=None)
@@ -143,11 +158,18 @@ class BlockingOracle:
         if (box[j, 0] >= box[i, 2] - eps or box[j, 2] <= box[i, 0] + eps
                 or box[j, 1] >= box[i, 3] - eps or box[j, 3] <= box[i, 1] + eps):
             return False
-        common = self.silhouette(a, d) ^ self.silhouette(b, d)
-        if common.area() <= SILHOUETTE_AREA:
+        key = self._across(a, b, d)
+        known = self._common.get(key)
+        if known is None:
+            common = self.silhouette(a, d) ^ self.silhouette(b, d)
+            known = self._common[key] = [common.area() > SILHOUETTE_AREA, None, common]
+        if not known[0]:
             return False                      # never on a common line along d
-        if ext[j, 0] >= ext[i, 1] - eps and _overlap_width(common) > 2 * eps:
-            return True                       # B wholly ahead, on a common line
+        if ext[j, 0] >= ext[i, 1] - eps:
+            if known[1] is None:              # (worked out only for a pair B lies ahead in)
+                known[1] = _overlap_width(known[2]) > 2 * eps
+            if known[1]:
+                return True                   # B wholly ahead, on a common line
         return "exact"
 
     def shadows(self, a: str, b: str, d) -> bool:
@@ -155,8 +177,11 @@ class BlockingOracle:
         d = _key(d)
         key = self._alike(a, b, d)
         if key not in self._shadowed:
-            rest = self.silhouette(a, d) - self.silhouette(b, d)
-            self._shadowed[key] = rest.area() <= SILHOUETTE_AREA
+            across = self._across(a, b, d)
+            if across not in self._covered:
+                rest = self.silhouette(a, d) - self.silhouette(b, d)
+                self._covered[across] = rest.area() <= SILHOUETTE_AREA
+            self._shadowed[key] = self._covered[across]
         return self._shadowed[key]
 
     def extent(self, name: str, d) -> tuple[float, float]:
