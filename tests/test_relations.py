@@ -406,6 +406,33 @@ def test_a_silhouette_moved_from_an_identical_part_is_the_part_s_own():
     assert len(oracle._projected) == 3 * len(kinds) < 3 * len(asm.names)
 
 
+def test_the_transitive_reduction_is_networkx_s():
+    """The kernel's transitive reduction (issue 21: descendants as one integer's bits,
+    rather than networkx's walk from every node) keeps exactly the edges networkx keeps,
+    on 400 random DAGs of up to 60 nodes, named in a shuffled order, sparse to complete,
+    and on the precedence of every bundled model."""
+    import random
+
+    from archimedes.model.loader import library_names
+    from archimedes.relations.analysis import transitive_reduction
+
+    rng = random.Random(21)
+    for _ in range(400):
+        n, p = rng.randint(1, 60), rng.choice([0.02, 0.1, 0.3, 0.7, 1.0])
+        names = [f"p{i}" for i in range(n)]
+        rng.shuffle(names)
+        g = nx.DiGraph()
+        g.add_nodes_from(rng.sample(names, n))
+        g.add_edges_from((names[i], names[j]) for i in range(n) for j in range(i + 1, n) if rng.random() < p)
+        assert transitive_reduction(g) == set(nx.transitive_reduction(g).edges)
+    for name in library_names():
+        _, rel = relations(name)
+        if not nx.is_directed_acyclic_graph(rel.precedence):
+            continue
+        assert transitive_reduction(rel.precedence) == set(nx.transitive_reduction(rel.precedence).edges) \
+            == set(rel.kernel.edges), name
+
+
 def test_the_kernels_edges_come_in_the_same_order_in_every_process():
     """The kernel's edges (issue 21: networkx's transitive reduction builds them from
     sets, whose order follows the interpreter's string hashing, so the relations cache

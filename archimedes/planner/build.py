@@ -8,6 +8,7 @@ import numpy as np
 
 from ..constants import model_tolerances
 from ..modeler.press import press_of
+from ..relations.analysis import transitive_reduction
 from ..transforms import rotation_between
 from .cost import operator_seconds, plan_cost
 from .plan import NAMES, SCHEMA_ID, UPS, Plan
@@ -67,8 +68,7 @@ def step_dag(items_order: nx.DiGraph, steps: list[dict]) -> list[list[int]]:
             for t in steps:
                 if t["index"] != s["index"]:
                     g.add_edge(*sorted((t["index"], s["index"])))
-    red = nx.transitive_reduction(g)
-    return sorted([list(e) for e in red.edges])
+    return sorted([list(e) for e in transitive_reduction(g)])
 
 
 FITTED = ("insert", "multi-insert", "onsert", "multi-onsert")

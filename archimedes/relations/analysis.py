@@ -231,8 +231,8 @@ def _analyze(asm: Assembly, modeler: Modeler, oracle_type) -> Relations:
     if nx.is_directed_acyclic_graph(precedence):
         # the reduction's edges in the precedence's order (networkx builds them from sets,
         # whose order differs from one run to the next, and the cache would too)
-        reduced = nx.transitive_reduction(precedence)
-        kernel.remove_edges_from([e for e in precedence.edges if not reduced.has_edge(*e)])
+        kept = transitive_reduction(precedence)
+        kernel.remove_edges_from([e for e in precedence.edges if e not in kept])
     return Relations(asm.name, contacts, directions, blocking, order, removal_dir, groups,
                      precedence, kernel, unidirectional, oracle.exact_tests, oracle)
 
@@ -346,6 +346,28 @@ def _precedence(order, removal_dir, oracle, blocking):
             hits = oracle.direct_blockers(a, d, covers=lambda c: sweep.get(c) == d)
         prec.add_edges_from((a, b) for b in hits)
     return prec, unidirectional
+
+
+def transitive_reduction(dag: nx.DiGraph) -> set[tuple]:
+    """The edges of ``dag``'s transitive reduction (its kernel): the edges ``(u, v)`` with
+    no other path from u to v. networkx's walks the graph from every node's successors;
+    here each node's descendants are one integer's bits, gathered in reverse topological
+    order, and a node's successors are taken nearest first in that order, so that every
+    successor that could reach ``v`` is gathered before ``v`` is looked at: O(edges x
+    nodes / 64) word operations. ``dag`` must be acyclic."""
+    order = list(nx.topological_sort(dag))
+    position = {n: i for i, n in enumerate(order)}
+    below: dict = {}                 # a node's descendants, by position
+    kept = set()
+    for u in reversed(order):
+        reach = 0
+        for v in sorted(dag.successors(u), key=position.__getitem__):
+            bit = 1 << position[v]
+            if not reach & bit:
+                kept.add((u, v))
+            reach |= below[v] | bit
+        below[u] = reach
+    return kept
 
 
 def linear_extensions(order: nx.DiGraph, priority: list[str] | None = None):
