@@ -851,3 +851,49 @@ def test_a_collision_the_halfway_boolean_misses_is_found_by_the_free_distance(mo
     for va, fa, vb, fb, d, contact in asked:
         exact = free_distance(va, fa, vb, fb, g.unit(d), tol.contact if contact is None else contact, snap=False)
         assert collides(va, fa, vb, fb, d, contact) == bool(np.isfinite(exact))
+
+
+def test_a_footprint_moved_from_an_identical_part_is_the_part_s_own():
+    """Identical parts turned alike have their footprint worked out once a direction and
+    moved to each (issue 21: a 200-part stack's columns asked for 104 hulls): every
+    part's footprint of a stack and the wheel, facing each axis, is its own lowest
+    points' hull, its area to 1e-9 mm^2 and its corners to 1e-9 mm."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+
+    for asm in (assembly_from_spec(FAMILIES["stack"](13), "stack_13"), load_assembly("pattern_wheel")):
+        m = ManifoldModeler(asm)
+        downs = [(0.0, 0.0, -1.0), (0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, -1.0, 0.0)]
+        for name in asm.names:
+            for down in downs:
+                area, outline = m.footprint(name, down)
+                v = asm.parts[name].design_vertices
+                level = v @ np.array(down)
+                own_area, own = m._hull_area(v[level >= level.max() - tol.contact], g.unit(down))
+                assert area == pytest.approx(own_area, abs=1e-9)
+                assert np.allclose(outline, own, rtol=0.0, atol=1.5e-9), (name, down)
+        kinds = {(asm.parts[n].signature, asm.parts[n].turn) for n in asm.names}
+        assert len(m._footprints) == len(downs) * len(kinds) < len(downs) * len(asm.names)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 40), st.integers(0, 2**31 - 1), st.booleans())
+def test_the_distance_inside_a_polygon_from_its_edges_is_the_distance_to_the_nearest_side(k, seed, clockwise):
+    """A column's margin is measured against its foot's edges worked out once
+    (:func:`inward_edges`, issue 21): for points inside and outside a convex polygon of
+    either winding, with repeated corners, the distance is the least signed distance to
+    a side's line (positive inside), and distance_inside's."""
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, k))
+    ring = np.c_[np.cos(angles), np.sin(angles)] * rng.uniform(1, 50) + rng.uniform(-100, 100, 2)
+    ring = np.repeat(ring, rng.integers(1, 3, k), axis=0)         # zero-length edges too
+    if clockwise:
+        ring = ring[::-1]
+    edges = g.inward_edges(ring)
+    ccw = ring[::-1] if clockwise else ring
+    for q in rng.uniform(-150, 150, (20, 2)):
+        # the signed distance to each edge's line, positive on its left (inside)
+        sides = [((b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0])) / np.hypot(*(b - a))
+                 for a, b in zip(ccw, np.roll(ccw, -1, axis=0)) if np.hypot(*(b - a)) > 1e-12]
+        assert g.distance_within(q, edges) == g.distance_inside(q, ring)
+        assert g.distance_within(q, edges) == pytest.approx(min(sides), abs=1e-9)

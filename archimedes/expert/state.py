@@ -14,7 +14,7 @@ from ..constants import model_tolerances, tol
 from ..knowledge_base.facts import (AlignedHoles, BelowSupport, Column, Entry, Fit, Orientation, Param, Part, SidePush,
                                     State, Supported, WeldSeam, WeldVisibility)
 from ..model.assembly import Assembly
-from ..modeler.geometry import basis, distance_inside
+from ..modeler.geometry import basis, distance_within, inward_edges
 from ..relations.analysis import Relations
 from ..transforms import cross
 
@@ -37,6 +37,7 @@ class StateFacts:
         self._known: dict[tuple, list] = {}        # a step's facts but its State, by what they depend on
         self._near_parts: dict[str, frozenset] = {}
         self._lows: dict[tuple, float] = {}        # (part, up's bytes) -> its lowest level
+        self._feet: dict[tuple, tuple] = {}        # (part, up's bytes) -> its foot (:meth:`_foot`)
         self.welds = {w.name: w for w in assembly.welds}
         self.signature = {p.name: p.signature for p in assembly.parts.values()}
         self.aligned = self._aligned_holes()
@@ -283,19 +284,11 @@ class StateFacts:
         """The free-standing column under ``top``: parts not held sideways, each resting on
         the next, down to its foundation: a held part, the table, or a support much wider
         than the part standing on it (a base plate)."""
-        down = tuple(float(-x) for x in up)
-        area = {}
-
-        def footprint(q):
-            if q not in area:
-                area[q] = self.modeler.footprint(q, down)[0]
-            return area[q]
-
         parts, frontier = [top], [top]
         while frontier:
             q = frontier.pop()
             for r in self._supports(q, state, up):
-                if r in parts or self._held(r, state, up) or footprint(r) > 1.5 * footprint(q):
+                if r in parts or self._held(r, state, up) or self._foot(r, up)[0] > 1.5 * self._foot(q, up)[0]:
                     continue
                 parts.append(r)
                 frontier.append(r)
@@ -303,17 +296,38 @@ class StateFacts:
         heights = verts @ up
         base_level = float(heights.min())
         bottom = min(parts, key=lambda q: float((self.asm.parts[q].design_vertices @ up).min()))
-        area, outline = self.modeler.footprint(bottom, down)
-        diameter = float(2 * np.sqrt(max(area, 0.0) / np.pi))
+        area, diameter, edges = self._foot(bottom, up)
         masses = np.array([self.modeler.properties(q).mass for q in parts])
         coms = np.array([self.modeler.properties(q).center_of_mass for q in parts])
         com = (masses[:, None] * coms).sum(axis=0) / masses.sum()
-        margin = _margin(com, np.asarray(outline), up) if len(outline) >= 3 else 0.0
+        if edges is not None:       # inside the foot's outline, across up
+            u, w, corners = edges
+            margin = distance_within(np.array([com @ u, com @ w]), corners)
+        else:
+            margin = 0.0
         h_com = float(com @ up) - base_level
         tip = float(np.degrees(np.arctan2(margin, max(h_com, 1e-9))))
         return Column(step=step, top=top, parts=tuple(parts), height=round(float(np.ptp(heights)), 6),
                       diameter=round(diameter, 6), margin=round(margin, 6), tip_angle_deg=round(tip, 4),
                       on_table=bool(base_level <= table + self.limits.gap))
+
+    def _foot(self, part: str, up) -> tuple:
+        """``(area, diameter, edges)`` of the part's footprint facing down, with ``up``
+        up (the modeler's): ``edges`` the outline's in the plane across ``up``, ``(u, w,``
+        :func:`~archimedes.modeler.geometry.inward_edges` ``)``, or None when the outline
+        has fewer than three corners. Worked out once a part and direction: the column
+        of every state a part tops stands on it."""
+        key = (part, np.asarray(up, float).tobytes())
+        found = self._feet.get(key)
+        if found is None:
+            area, outline = self.modeler.footprint(part, tuple(float(-x) for x in up))
+            edges = None
+            if len(outline) >= 3:
+                outline = np.asarray(outline)
+                u, w = basis(up)
+                edges = (u, w, inward_edges(np.c_[outline @ u, outline @ w]))
+            found = self._feet[key] = (area, float(2 * np.sqrt(max(area, 0.0) / np.pi)), edges)
+        return found
 
     def _loose(self, p, welded) -> bool:
         """A pin through the aligned holes of a weld not yet made."""
@@ -351,8 +365,3 @@ def _cone(axis: np.ndarray, half: float, n: int) -> list[np.ndarray]:
             out.append(np.cos(ang) * axis + np.sin(ang) * (np.cos(t) * u + np.sin(t) * w))
     return out
 
-
-def _margin(com, outline, up) -> float:
-    """Distance of the centre of mass's projection inside the support outline."""
-    u, w = basis(up)
-    return distance_inside(np.array([com @ u, com @ w]), np.c_[outline @ u, outline @ w])

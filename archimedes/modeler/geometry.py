@@ -85,6 +85,14 @@ def unit(v) -> np.ndarray:
 def distance_inside(q: np.ndarray, ring: np.ndarray) -> float:
     """Distance from 2D point ``q`` to the boundary of the convex polygon ``ring : (k, 2)``
     (either winding); negative when ``q`` is outside."""
+    return distance_within(q, inward_edges(ring))
+
+
+def inward_edges(ring: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The edges of the convex polygon ``ring : (k, 2)`` (either winding) as
+    :func:`distance_within` takes them: each edge's first corner and its unit normal
+    pointing in (edges of zero length left out). Worked out once for a polygon that
+    many points are measured against."""
     ring = np.asarray(ring, float)
     area2 = np.sum(ring[:, 0] * np.roll(ring[:, 1], -1) - np.roll(ring[:, 0], -1) * ring[:, 1])
     if area2 < 0:
@@ -94,7 +102,13 @@ def distance_inside(q: np.ndarray, ring: np.ndarray) -> float:
     length = np.linalg.norm(e, axis=1)
     ok = length > 1e-12
     inward = np.c_[-e[ok, 1], e[ok, 0]] / length[ok, None]      # counter-clockwise: left is in
-    return float(np.min(np.einsum("ij,ij->i", np.asarray(q, float) - p0[ok], inward)))
+    return p0[ok], inward
+
+
+def distance_within(q: np.ndarray, edges: tuple[np.ndarray, np.ndarray]) -> float:
+    """:func:`distance_inside` of 2D point ``q`` from the polygon's :func:`inward_edges`."""
+    corners, inward = edges
+    return float(np.min(np.einsum("ij,ij->i", np.asarray(q, float) - corners, inward)))
 
 
 def triangles(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:

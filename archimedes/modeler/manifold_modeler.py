@@ -313,17 +313,22 @@ class ManifoldModeler:
                           _t(hi + shift), _t(c + shift), round(float(r), 9))
 
     def footprint(self, a: str, down) -> tuple[float, list[list[float]]]:
-        # worked out once a part and direction (the planner asks for the foot of every
-        # free-standing column at each step that tops one)
-        key = (a, np.asarray(down, float).tobytes())
+        # worked out once a part model, turn and direction (the planner asks for the foot
+        # of every free-standing column at each step that tops one), and moved to each
+        # identical part turned alike: those differ by a translation only
+        part = self._part(a)
+        key = (part.signature, part.turn, np.asarray(down, float).tobytes())
         if key not in self._footprints:
             d = g.unit(down)
             v, _ = self._mesh(a)
             level = v @ d
             low = v[level >= level.max() - tol.contact]
-            self._footprints[key] = self._hull_area(low, d)
-        area, outline = self._footprints[key]
-        return area, [list(p) for p in outline]
+            area, outline = self._hull_area(low, d)
+            self._footprints[key] = (part.world_from_part[:3, 3].copy(), area, np.asarray(outline, float))
+        at, area, outline = self._footprints[key]
+        if len(outline):
+            outline = np.round(outline + (part.world_from_part[:3, 3] - at), 9) + 0.0
+        return area, outline.tolist()
 
     @staticmethod
     def _hull_area(points: np.ndarray, normal: np.ndarray) -> tuple[float, list[list[float]]]:
