@@ -59,10 +59,35 @@ def _vec(v) -> tuple[float, ...]:
 
 def _rotation(rows, where: str, what: str) -> None:
     """Refuse anything but a proper rotation (orthonormal rows, determinant +1)."""
-    r = np.asarray(rows, float)
-    if r.shape != (3, 3) or not np.all(np.isfinite(r)) or not np.allclose(r @ r.T, np.eye(3), atol=1e-6) \
-            or np.linalg.det(r) < 0:
-        raise InputError(f"{what} is not a rotation (orthonormal rows, determinant +1): {r.tolist()}", where)
+    try:
+        key = tuple(tuple(float(x) for x in row) for row in rows)
+    except (TypeError, ValueError):
+        key = None
+    if key is None or not _is_rotation(key):
+        try:
+            shown = np.asarray(rows, float).tolist()
+        except (TypeError, ValueError):
+            shown = rows
+        raise InputError(f"{what} is not a rotation (orthonormal rows, determinant +1): {shown!r}", where)
+
+
+@lru_cache(maxsize=1024)
+def _is_rotation(rows: tuple) -> bool:
+    """Whether ``rows`` (a tuple of tuples of floats) are a proper rotation: judged once
+    for each of the few that a plan's steps share (its orientations)."""
+    r = np.array(rows, dtype=object)
+    if r.shape != (3, 3):
+        return False
+    r = r.astype(float)
+    return bool(np.all(np.isfinite(r)) and np.allclose(r @ r.T, np.eye(3), atol=1e-6) and np.linalg.det(r) >= 0)
+
+
+@lru_cache(maxsize=1024)
+def _is_unit(d: tuple) -> bool:
+    """Whether the direction ``d`` (a tuple) is a finite unit vector: judged once for each
+    of the few a plan's steps share."""
+    v = np.asarray(d, float)
+    return bool(np.all(np.isfinite(v)) and np.max(np.abs(v)) <= 1.5 and abs(float(np.linalg.norm(v)) - 1.0) <= 1e-6)
 
 
 @dataclass(frozen=True)
@@ -289,10 +314,8 @@ class Plan:
             at = f"step {k}"
             if s.index != k:
                 raise InputError(f"{at} has index {s.index}; the steps are numbered 0, 1, ... in order", where)
-            if s.direction is not None:
-                d = np.asarray(s.direction, float)
-                if not np.all(np.isfinite(d)) or np.max(np.abs(d)) > 1.5 or abs(float(np.linalg.norm(d)) - 1.0) > 1e-6:
-                    raise InputError(f"{at}: the direction {list(s.direction)} is not a unit vector", where)
+            if s.direction is not None and not _is_unit(tuple(float(x) for x in s.direction)):
+                raise InputError(f"{at}: the direction {list(s.direction)} is not a unit vector", where)
             _rotation(s.orientation.rotation, where, f"{at}: the orientation's rotation")
             if s.reorient is not None:
                 _rotation(s.reorient.rotation, where, f"{at}: the turn's rotation")
