@@ -403,6 +403,30 @@ def test_a_window_of_the_envelope_is_the_whole_grid_there_to_the_bit():
             assert np.isfinite(whole).sum() > 100
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.booleans())
+def test_a_window_of_the_envelope_of_pixel_sized_faces_is_the_whole_grid_there(seed, upper):
+    """The window's envelope rasterises only the faces whose x extent holds a column of
+    its centres (issue 21): with faces the size of a pixel, some ending just short of a
+    column of centres and some just past it, every window holds, to the bit, what the
+    whole grid holds there."""
+    from archimedes.modeler.heightfield import envelope
+
+    rng = np.random.default_rng(seed)
+    h, nx, ny = 0.5, 24, 20
+    corner = rng.uniform(0, [nx * h, ny * h, 10.0], (300, 1, 3))
+    tris = corner + rng.uniform(-0.6 * h, 0.6 * h, (300, 3, 3))
+    # corners on the lines halfway between centres, and on the centres themselves
+    snap = rng.random((300, 3)) < 0.3
+    tris[..., 0] = np.where(snap, np.round(tris[..., 0] / h * 2) * h / 2, tris[..., 0])
+    whole = envelope(tris, 0.0, 0.0, h, (nx, ny), upper)
+    for _ in range(6):
+        i0, j0 = int(rng.integers(0, nx - 1)), int(rng.integers(0, ny - 1))
+        ni, nj = int(rng.integers(1, nx - i0 + 1)), int(rng.integers(1, ny - j0 + 1))
+        part = envelope(tris, 0.0, 0.0, h, (ni, nj), upper, start=(i0, j0))
+        assert np.array_equal(part, whole[i0:i0 + ni, j0:j0 + nj]), (i0, j0, ni, nj)
+
+
 @pytest.mark.parametrize("name", ["pattern_wheel", "shaft_housing"])
 def test_planar_patches_skipped_as_facets_of_a_fit_are_those_the_fit_filter_drops(name):
     """The contacts' shortcut (issue 21): the planar patches it does not work out, as

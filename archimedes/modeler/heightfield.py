@@ -42,7 +42,12 @@ def envelope(tris: np.ndarray, x0: float, y0: float, h: float, shape: tuple[int,
     i0, j0 = start
     out = np.full(nx_ * ny_, -np.inf if upper else np.inf)
     area2 = _twice_area(tris)
-    tris = tris[(area2 > 1e-12) if upper else (area2 < -1e-12)]     # faces looking up (down)
+    # the faces looking up (down) whose x extent holds a column of the window's centres:
+    # a face outside them covers none (its span on any row lies within its extent)
+    x = tris[:, :, 0]
+    tris = tris[((area2 > 1e-12) if upper else (area2 < -1e-12))
+                & (np.floor((x.max(axis=1) - x0) / h - 0.5) >= i0)
+                & (np.ceil((x.min(axis=1) - x0) / h - 0.5) <= i0 + nx_ - 1)]
     if len(tris) == 0:
         return out.reshape(shape)
     # the plane of each face: z = a x + b y + c
