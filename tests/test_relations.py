@@ -380,6 +380,43 @@ def test_pairs_apart_along_a_direction_share_their_silhouettes_overlap(monkeypat
         assert len(shared.oracle._covered) < len(alone.oracle._covered)
 
 
+@pytest.mark.parametrize("model", ["stack_60", "pattern_wheel", "gearbox", "automate_00255"])
+def test_the_swept_box_candidates_of_every_part_at_once_are_each_part_s_own(monkeypatch, model):
+    """The broad phase finds every part's candidates along a direction at once (issue
+    21), in chunks of rows: each part's are those of its own swept box, in the same
+    order (by their near ends, then their place in the assembly), along every candidate
+    direction and a slanted one, with chunks of one row, a few rows, and all."""
+    from archimedes.model.generate import FAMILIES
+    from archimedes.model.loader import assembly_from_spec
+    from archimedes.relations import blocking
+    from archimedes.constants import tol
+
+    asm = assembly_from_spec(FAMILIES["stack"](60), model) if model == "stack_60" else load_assembly(model)
+
+    def own(oracle, a, d):
+        _, ext, box = oracle._frame(d)
+        i, eps = oracle.index[a], tol.contact
+        lo = box[i]
+        hit = ((box[:, 0] < lo[2] - eps) & (box[:, 2] > lo[0] + eps) & (box[:, 1] < lo[3] - eps)
+               & (box[:, 3] > lo[1] + eps) & (ext[:, 1] > ext[i, 0] + eps))
+        hit[i] = False
+        idx = np.flatnonzero(hit)
+        return tuple(oracle.names[j] for j in idx[np.lexsort((idx, ext[idx, 0]))])
+
+    s = 1 / math.sqrt(3)
+    directions = [(0.0, 0.0, 1.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 1.0, 0.0),
+                  (0.0, -1.0, 0.0), (s, s, s)]
+    n = len(asm.names)
+    for pairs in (1, 5 * n, blocking.SWEEP_PAIRS):
+        monkeypatch.setattr(blocking, "SWEEP_PAIRS", pairs)
+        oracle = blocking.BlockingOracle(asm, ManifoldModeler(asm))
+        for d in directions:
+            d = blocking._key(d)
+            for a in reversed(asm.names):
+                assert oracle.candidates(a, d) == own(oracle, a, d), (pairs, a, d)
+    assert any(oracle.candidates(a, blocking._key(d)) for a in asm.names for d in directions)
+
+
 def test_a_silhouette_moved_from_an_identical_part_is_the_part_s_own():
     """Identical parts turned alike are projected once along a direction and the
     projection moved to each (issue 21): every pin's and disk's silhouette of a stack

@@ -31,6 +31,7 @@ from ..transforms import rotation_between
 
 # silhouettes sharing less than this area (mm^2) merely touch
 SILHOUETTE_AREA = 1e-4
+SWEEP_PAIRS = 1 << 22      # pairs of the swept-box broad phase tested at once
 
 
 class BlockingOracle:
@@ -106,24 +107,37 @@ class BlockingOracle:
     def candidates(self, a: str, d: tuple) -> tuple[str, ...]:
         """Parts whose boxes meet A's box swept along d, nearest first (broad phase),
         worked out once for each part and direction (the planner asks again at every
-        step for the parts it has placed)."""
+        step for the parts it has placed): for every part at once, the first time a
+        direction is asked (the relations ask for every part along every direction)."""
         key = (a, d)
         if key not in self._candidates:
-            self._candidates[key] = self._swept(a, d)
+            for name, found in zip(self.names, self._swept(d)):
+                self._candidates.setdefault((name, d), found)
         return self._candidates[key]
 
-    def _swept(self, a: str, d: tuple) -> tuple[str, ...]:
+    def _swept(self, d: tuple) -> list[tuple[str, ...]]:
+        """Each part's candidates along ``d`` (see :meth:`candidates`), ordered by their
+        near ends along it, then by their place in the assembly; as boolean matrices of
+        up to :data:`SWEEP_PAIRS` pairs."""
         _, ext, box = self._frame(d)
-        i = self.index[a]
         eps = tol.contact
-        lo = box[i]
-        hit = ((box[:, 0] < lo[2] - eps) & (box[:, 2] > lo[0] + eps)
-               & (box[:, 1] < lo[3] - eps) & (box[:, 3] > lo[1] + eps)
-               & (ext[:, 1] > ext[i, 0] + eps))
-        hit[i] = False
-        idx = np.flatnonzero(hit)
-        idx = idx[np.lexsort((idx, ext[idx, 0]))]
-        return tuple(self.names[j] for j in idx)
+        n = len(self.names)
+        order = np.lexsort((np.arange(n), ext[:, 0]))          # nearest first, ties by index
+        place = np.empty(n, np.int64)
+        place[order] = np.arange(n)                            # each part's place in that order
+        other, far = box[order], ext[order, 1]
+        out = []
+        rows = max(1, SWEEP_PAIRS // max(n, 1))
+        for first in range(0, n, rows):
+            lo, near = box[first:first + rows], ext[first:first + rows, 0]
+            hit = ((other[None, :, 0] < lo[:, None, 2] - eps) & (other[None, :, 2] > lo[:, None, 0] + eps)
+                   & (other[None, :, 1] < lo[:, None, 3] - eps) & (other[None, :, 3] > lo[:, None, 1] + eps)
+                   & (far[None, :] > near[:, None] + eps))
+            hit[np.arange(len(lo)), place[first:first + rows]] = False      # not itself
+            row, col = np.nonzero(hit)
+            cuts = np.searchsorted(row, np.arange(len(lo) + 1))
+            out += [tuple(self.names[j] for j in order[col[cuts[k]:cuts[k + 1]]]) for k in range(len(lo))]
+        return out
 
     # --- the predicate ----------------------------------------------------------------
     def blocked(self, a: str, b: str, d) -> bool:
