@@ -204,7 +204,7 @@ def _design_cradle(asm, part, up, table, name) -> FixtureDesign | None:
     if lowest is not None and any(cut(lowest, other, 2e-3) for other in asm.names):
         return None
     for share in shares:
-        solid = sleeve(share)
+        solid = lowest if share == shares[-1] else sleeve(share)      # (the lowest is built)
         if solid is None:
             return None
         if not any(cut(solid, other, 1e-3) for other in asm.names):
